@@ -6,7 +6,8 @@
 //! Stages: [`geometry`] (spheres and bodies) -> [`mobility`] (far field) and
 //! [`lubrication`] (exact two-sphere near field) -> [`stokesian`] (the SD resistance and
 //! its problems) with [`rigid`] (the rigid-body map); [`characterize`] measures aggregates;
-//! [`cli`] is the `easd` command line.
+//! [`cli`] is the `easd` command line and [`service`] the
+//! co-simulation service.
 
 pub mod characterize;
 pub mod cli;
@@ -20,5 +21,6 @@ pub mod mobility;
 pub mod random;
 pub mod render;
 pub mod rigid;
+pub mod service;
 pub mod stokesian;
 pub mod tensor;

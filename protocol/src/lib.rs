@@ -1,7 +1,35 @@
-//! Wire types of the eASD co-simulation protocol.
+//! The eASD co-simulation protocol: wire types, codes, validation, units, checkpoints and a
+//! Rust client over iceoryx2 (see `docs/protocol.md`).
 //!
-//! The protocol (iceoryx2 request-response, see `docs/protocol.md` once it exists) is not
-//! built yet; this crate holds the constants that every side already agrees on.
+//! A host sends a [`RequestHeader`] and a slice of [`WireEntry`] (spheres and bodies) in
+//! shared memory it loaned from iceoryx2; the service answers with a [`ResponseHeader`] and
+//! the entries with their outputs filled. Waiting is event-driven on both sides: the host
+//! notifies the service's `wake` event after sending and waits on the `answered` event
+//! ([`ServiceNames`]).
 
-/// Protocol version; bumped on every incompatible change of a wire type.
-pub const PROTOCOL_VERSION: u32 = 0;
+mod client;
+mod codec;
+mod codes;
+pub mod limits;
+mod names;
+pub mod units;
+mod validate;
+mod wire;
+
+pub use client::{Client, ClientError};
+pub use codec::{Checkpoint, CheckpointBody, CheckpointSphere, CodecError, CHECKPOINT_MAGIC};
+pub use codes::{
+    BoundaryCode, ErrorCode, IntegratorCode, ModelCode, OnContact, RequestKind, Status,
+};
+pub use names::ServiceNames;
+pub use validate::{
+    validate_header, validate_scene, ProtocolError, Scene, StepOptions, DEFAULT_CONTACT_DISTANCE,
+    QUATERNION_TOLERANCE,
+};
+pub use wire::{
+    EntryKind, RequestHeader, ResponseHeader, WireContact, WireEntry, MAX_EVENTS, MESSAGE_LEN,
+};
+
+/// Protocol version; bumped on every incompatible change of a wire type (the type names
+/// carry it too, so iceoryx2 refuses mismatched peers before any request).
+pub const PROTOCOL_VERSION: u32 = 1;

@@ -2,7 +2,7 @@
 
 use super::{
     Boundary, CharacterizeArgs, Cli, Command, DragArgs, GenerateArgs, Generator, RenderArgs,
-    ResistanceArgs, SceneArgs, SettleArgs,
+    ResistanceArgs, SceneArgs, ServeArgs, SettleArgs,
 };
 use crate::characterize::{
     collision_radius, contact_components, longest_distance, mass_radius_dimension, projected_area,
@@ -71,6 +71,9 @@ pub enum CliError {
     /// An option has an invalid value.
     #[error("{0}")]
     Usage(String),
+    /// The service could not start or failed.
+    #[error(transparent)]
+    Serve(#[from] crate::service::ServeError),
 }
 
 /// Runs a parsed command line and returns what to print.
@@ -82,6 +85,7 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
         Command::Render(args) => render(args),
         Command::Generate(args) => generate(args),
         Command::Settle(args) => settle_command(args),
+        Command::Serve(args) => serve_command(args),
     }
 }
 
@@ -451,4 +455,23 @@ fn parse_vector(text: &str, option: &str) -> Result<Vector3<f64>, CliError> {
             "{option} expects three finite numbers x,y,z, got {text:?}"
         ))),
     }
+}
+
+/// Runs the service; logs go to stderr (`RUST_LOG`, default `info`), the summary to stdout.
+fn serve_command(args: &ServeArgs) -> Result<String, CliError> {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .try_init();
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    let summary = crate::service::serve(&args.service)?;
+    Ok(serde_json::json!({
+        "service": args.service,
+        "requests": summary.requests,
+        "errors": summary.errors,
+        "stopped_by": if summary.by_request { "shutdown request" } else { "signal" },
+    })
+    .to_string())
 }

@@ -35,6 +35,16 @@ pub enum Command {
     Generate(GenerateArgs),
     /// Settle one rigid aggregate under gravity to its stationary orientation.
     Settle(SettleArgs),
+    /// Run the co-simulation service on iceoryx2 shared memory (see docs/protocol.md).
+    Serve(ServeArgs),
+}
+
+/// `easd serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// eASD service name; hosts connect with the same name.
+    #[arg(long, default_value = "easd")]
+    pub service: String,
 }
 
 /// `easd settle`.

@@ -1,0 +1,142 @@
+//! Rung 1 through the service: the Stokesian system of a lone body, built once in its own
+//! frame and reused whatever the body's pose (DESIGN section 3).
+//!
+//! A body is recognised by content: its sphere offsets from the centroid, rotated back by
+//! the body's orientation `Q` (`d_i = Q^T (x_i - c)`), quantised to `2^-34` radii
+//! (6e-11; host rotations carry rounding of about 1e-13) and hashed with the model. Loads
+//! are rotated into the body frame, solved there and rotated back:
+//! `xi = G M_b G^T f`, `f_i = Q f'_i`, exact for a body alone in free space.
+
+use super::engine::{quaternion, Solution};
+use super::scene_loads::sd_error;
+use crate::geometry::Configuration;
+use crate::stokesian::{Model, SdOptions, StokesianSystem};
+use easd_protocol::ProtocolError;
+use nalgebra::Vector3;
+use std::collections::hash_map::DefaultHasher;
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
+use std::sync::Arc;
+
+/// Bodies kept; the cache is emptied when full (hosts cycle through few geometries).
+const CAPACITY: usize = 64;
+
+/// Body-frame Stokesian systems by geometry hash.
+#[derive(Default)]
+pub(super) struct BodyCache {
+    systems: HashMap<u64, Arc<StokesianSystem>>,
+}
+
+impl BodyCache {
+    /// Mobility problem of a single-body `config` in orientation `orientation` under the
+    /// world-frame `external = [F, T]` about the centroid.
+    pub(super) fn mobility(
+        &mut self,
+        config: &Configuration,
+        orientation: &[f64; 4],
+        external: &[f64],
+        model: Model,
+    ) -> Result<Solution, ProtocolError> {
+        let q = quaternion(orientation);
+        let centre = config.body_centres()[0];
+        let offsets: Vec<Vector3<f64>> = config
+            .positions()
+            .iter()
+            .map(|x| q.inverse() * (x - centre))
+            .collect();
+        let key = geometry_key(&offsets, model);
+        let system = match self.systems.get(&key) {
+            Some(system) => Arc::clone(system),
+            None => {
+                let body = Configuration::single_body(offsets).map_err(|e| {
+                    ProtocolError::new(easd_protocol::ErrorCode::Overlap, e.to_string())
+                })?;
+                let options = SdOptions {
+                    model,
+                    ..SdOptions::default()
+                };
+                let system = Arc::new(StokesianSystem::new(&body, &options).map_err(sd_error)?);
+                if self.systems.len() >= CAPACITY {
+                    self.systems.clear();
+                }
+                self.systems.insert(key, Arc::clone(&system));
+                system
+            }
+        };
+        let to_body = |v: &[f64]| q.inverse() * Vector3::new(v[0], v[1], v[2]);
+        let local: Vec<f64> = to_body(&external[0..3])
+            .iter()
+            .chain(to_body(&external[3..6]).iter())
+            .copied()
+            .collect();
+        let xi_local = system.body_velocities(&local).map_err(sd_error)?;
+        let loads = system
+            .sphere_loads(&xi_local, &[0.0; 5])
+            .map_err(sd_error)?;
+        let to_world = |v: Vector3<f64>| q * v;
+        let v = to_world(Vector3::new(xi_local[0], xi_local[1], xi_local[2]));
+        let w = to_world(Vector3::new(xi_local[3], xi_local[4], xi_local[5]));
+        Ok(Solution {
+            xi: v.iter().chain(w.iter()).copied().collect(),
+            force: loads.force.into_iter().map(to_world).collect(),
+            torque: loads.torque.into_iter().map(to_world).collect(),
+        })
+    }
+
+    /// Number of cached bodies.
+    #[cfg(test)]
+    pub(super) fn len(&self) -> usize {
+        self.systems.len()
+    }
+}
+
+fn geometry_key(offsets: &[Vector3<f64>], model: Model) -> u64 {
+    let mut hasher = DefaultHasher::new();
+    model.name().hash(&mut hasher);
+    for d in offsets {
+        for c in d.iter() {
+            ((c * (1u64 << 34) as f64).round() as i64).hash(&mut hasher);
+        }
+    }
+    hasher.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::random_cluster;
+    use nalgebra::UnitQuaternion;
+
+    #[test]
+    fn one_geometry_in_two_poses_is_one_entry_and_matches_a_full_evaluation() {
+        // The same cluster rotated and shifted: one cache entry, and velocities equal to a
+        // new SD evaluation of the posed spheres to 1e-9 relative (rung-1 equivalence is
+        // 1e-10 for separated spheres; the posed offsets differ from the cached ones by
+        // rotation rounding).
+        let body = random_cluster(12, 5, 0.05, 0.6);
+        let centre = body.iter().sum::<Vector3<f64>>() / body.len() as f64;
+        let mut cache = BodyCache::default();
+        let external = [0.3, -1.0, 0.2, 0.1, 0.0, -0.2];
+        for (axis, angle) in [(Vector3::x_axis(), 0.0), (Vector3::z_axis(), 0.7)] {
+            let q = UnitQuaternion::from_axis_angle(&axis, angle);
+            let posed: Vec<_> = body
+                .iter()
+                .map(|x| q * (x - centre) + Vector3::new(5.0, -2.0, 1.0))
+                .collect();
+            let config = Configuration::single_body(posed).unwrap();
+            let quat = [q.w, q.i, q.j, q.k];
+            let cached = cache
+                .mobility(&config, &quat, &external, Model::SdFts)
+                .unwrap();
+            let full = StokesianSystem::new(&config, &SdOptions::default())
+                .unwrap()
+                .body_velocities(&external)
+                .unwrap();
+            let scale = full.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (c, f) in cached.xi.iter().zip(&full) {
+                assert!((c - f).abs() < 1e-9 * scale, "{c} vs {f}");
+            }
+        }
+        assert_eq!(cache.len(), 1);
+    }
+}

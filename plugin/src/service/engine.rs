@@ -1,0 +1,353 @@
+//! The service's engine side: one request in, one response out, with no transport.
+//!
+//! [`Engine::handle`] validates the request ([`easd_protocol::validate_scene`] for the
+//! fields, [`Configuration::new`] for overlaps), solves it in engine units and writes the
+//! answer in SI. The iceoryx2 loop ([`super::serve`]) and the in-process tests call the
+//! same function, so a service answer and an in-process call are the same arithmetic.
+//!
+//! Response entries: every sphere in request order, then every body in request order
+//! (after an advance with merges, only the surviving bodies).
+
+use super::body_cache::BodyCache;
+use super::scene_loads::{body_loads, map_geometry_error, model_for, sd_error};
+use crate::dynamics::{settle, SettleOptions};
+use crate::geometry::Configuration;
+use crate::stokesian::{SdOptions, StokesianSystem};
+use easd_protocol::limits::MAX_SPHERES;
+use easd_protocol::units::Scales;
+use easd_protocol::{
+    validate_header, validate_scene, BoundaryCode, EntryKind, ErrorCode, ModelCode, ProtocolError,
+    RequestHeader, RequestKind, ResponseHeader, Scene, Status, WireEntry, PROTOCOL_VERSION,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
+
+/// Body velocities and per-sphere hydrodynamic loads of a solved scene, engine units.
+pub(super) struct Solution {
+    /// `[V, W]` per body (about the centroid).
+    pub xi: Vec<f64>,
+    /// Hydrodynamic force on each sphere.
+    pub force: Vec<Vector3<f64>>,
+    /// Hydrodynamic torque on each sphere.
+    pub torque: Vec<Vector3<f64>>,
+}
+
+/// The answer to one request.
+#[derive(Debug, Clone, Copy)]
+pub struct Reply {
+    /// The response header.
+    pub header: ResponseHeader,
+    /// The host asked the service to stop.
+    pub shutdown: bool,
+}
+
+/// The engine behind a service: stateless apart from its cache of single-body
+/// resistances, keyed by body-frame geometry (never by host labels).
+#[derive(Default)]
+pub struct Engine {
+    cache: BodyCache,
+}
+
+impl Engine {
+    /// A new engine with an empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Answers one request; `out` receives the response entries. Never panics: a failure
+    /// inside the engine becomes an `Internal` error response.
+    pub fn handle(
+        &mut self,
+        request: &RequestHeader,
+        entries: &[WireEntry],
+        out: &mut Vec<WireEntry>,
+    ) -> Reply {
+        let start = Instant::now();
+        out.clear();
+        let mut header = ResponseHeader {
+            kind: request.kind,
+            request_id: request.request_id,
+            ..ResponseHeader::default()
+        };
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            self.dispatch(request, entries, out, &mut header)
+        }));
+        let mut shutdown = false;
+        match outcome {
+            Ok(Ok(stop)) => shutdown = stop,
+            Ok(Err(error)) => {
+                out.clear();
+                header.status = Status::Error as u32;
+                header.code = error.code as u32;
+                header.set_message(&error.message);
+            }
+            Err(_) => {
+                out.clear();
+                header.status = Status::Error as u32;
+                header.code = ErrorCode::Internal as u32;
+                header.set_message("internal failure while handling the request (a bug: please report it with the request)");
+            }
+        }
+        header.wall_ns = start.elapsed().as_nanos() as u64;
+        Reply { header, shutdown }
+    }
+
+    fn dispatch(
+        &mut self,
+        request: &RequestHeader,
+        entries: &[WireEntry],
+        out: &mut Vec<WireEntry>,
+        header: &mut ResponseHeader,
+    ) -> Result<bool, ProtocolError> {
+        match validate_header(request)? {
+            RequestKind::Hello => {
+                header.max_spheres = MAX_SPHERES as u32;
+                header.set_message(&format!(
+                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free",
+                    env!("CARGO_PKG_VERSION")
+                ));
+                return Ok(false);
+            }
+            RequestKind::Shutdown => return Ok(true),
+            _ => {}
+        }
+        let scene = validate_scene(request, entries)?;
+        if scene.boundary == BoundaryCode::Periodic {
+            return Err(ProtocolError::new(
+                ErrorCode::Unsupported,
+                "periodic boundaries are not available in this version; send boundary 0 (free)",
+            ));
+        }
+        let positions: Vec<Vector3<f64>> =
+            scene.positions.iter().map(|p| Vector3::from(*p)).collect();
+        let labels: Vec<i64> = scene.sphere_body.iter().map(|&b| b as i64).collect();
+        let config =
+            Configuration::new(positions, &labels).map_err(|e| map_geometry_error(&e, &scene))?;
+        let model = model_for(scene.model);
+        header.model = scene_model_code(scene.model);
+        match scene.kind {
+            RequestKind::Validate => {
+                let none = Solution {
+                    xi: Vec::new(),
+                    force: Vec::new(),
+                    torque: Vec::new(),
+                };
+                write_entries(&scene, &config, entries, &none, out);
+            }
+            RequestKind::Mobility => {
+                let (force, torque) = body_loads(&scene, &config);
+                let external: Vec<f64> = force
+                    .iter()
+                    .zip(&torque)
+                    .flat_map(|(f, t)| f.iter().chain(t.iter()).copied().collect::<Vec<_>>())
+                    .collect();
+                let solution = if config.n_bodies() == 1 {
+                    self.cache
+                        .mobility(&config, &scene.orientation[0], &external, model)?
+                } else {
+                    let options = SdOptions {
+                        model,
+                        ..SdOptions::default()
+                    };
+                    let system = StokesianSystem::new(&config, &options).map_err(sd_error)?;
+                    let xi = system.body_velocities(&external).map_err(sd_error)?;
+                    let loads = system.sphere_loads(&xi, &[0.0; 5]).map_err(sd_error)?;
+                    Solution {
+                        xi,
+                        force: loads.force,
+                        torque: loads.torque,
+                    }
+                };
+                write_entries(&scene, &config, entries, &solution, out);
+            }
+            RequestKind::Resistance => {
+                let xi: Vec<f64> = scene
+                    .body_velocity
+                    .iter()
+                    .zip(&scene.body_angular_velocity)
+                    .flat_map(|(v, w)| v.iter().chain(w.iter()).copied().collect::<Vec<_>>())
+                    .collect();
+                let options = SdOptions {
+                    model,
+                    ..SdOptions::default()
+                };
+                let system = StokesianSystem::new(&config, &options).map_err(sd_error)?;
+                let loads = system.sphere_loads(&xi, &[0.0; 5]).map_err(sd_error)?;
+                let solution = Solution {
+                    xi,
+                    force: loads.force,
+                    torque: loads.torque,
+                };
+                write_entries(&scene, &config, entries, &solution, out);
+            }
+            RequestKind::Characterise => {
+                characterise(&scene, &config, model, entries, out, header)?
+            }
+            RequestKind::Advance => {
+                return Err(ProtocolError::new(
+                    ErrorCode::Unsupported,
+                    "advance is not available in this version; integrate with mobility requests",
+                ))
+            }
+            RequestKind::Hello | RequestKind::Shutdown => unreachable!("answered above"),
+        }
+        Ok(false)
+    }
+}
+
+/// The model code reported back: `auto` resolves to the engine's default.
+fn scene_model_code(requested: ModelCode) -> u32 {
+    match requested {
+        ModelCode::Auto => ModelCode::SdFts as u32,
+        other => other as u32,
+    }
+}
+
+/// Per body alone in free space: settle under the external force on its spheres (equal on
+/// every sphere, as gravity) and report the terminal velocity and settled orientation.
+fn characterise(
+    scene: &Scene,
+    config: &Configuration,
+    model: crate::stokesian::Model,
+    entries: &[WireEntry],
+    out: &mut Vec<WireEntry>,
+    header: &mut ResponseHeader,
+) -> Result<(), ProtocolError> {
+    let n_bodies = config.n_bodies();
+    let centres = config.body_centres();
+    let mut xi = vec![0.0; 6 * n_bodies];
+    let mut settled = scene.orientation.clone();
+    let mut steps = 0u64;
+    let mut time = 0.0f64;
+    for b in 0..n_bodies {
+        let members: Vec<usize> = (0..config.len())
+            .filter(|&s| scene.sphere_body[s] == b)
+            .collect();
+        let f = Vector3::from(scene.sphere_force[members[0]]);
+        let equal = members
+            .iter()
+            .all(|&s| Vector3::from(scene.sphere_force[s]) == f);
+        let no_torque = members.iter().all(|&s| scene.sphere_torque[s] == [0.0; 3])
+            && scene.body_force[b] == [0.0; 3]
+            && scene.body_torque[b] == [0.0; 3];
+        if !equal || !no_torque || f.norm() == 0.0 {
+            return Err(ProtocolError::new(
+                ErrorCode::BadHeader,
+                format!(
+                    "characterise needs the same non-zero external force on every sphere of a body and no external torque (body {})",
+                    scene.body_ids[b]
+                ),
+            ));
+        }
+        let strength = f.norm();
+        let positions: Vec<Vector3<f64>> = members
+            .iter()
+            .map(|&s| config.positions()[s] - centres[b])
+            .collect();
+        let body =
+            Configuration::single_body(positions).map_err(|e| map_geometry_error(&e, scene))?;
+        // settle() works in a/u0 with u0 = |f| (unit force per sphere): times scale by |f|.
+        let mut options = SettleOptions {
+            gravity: f / strength,
+            sd: SdOptions {
+                model,
+                ..SdOptions::default()
+            },
+            ..SettleOptions::default()
+        };
+        if scene.step.dt > 0.0 {
+            options.dt = scene.step.dt * strength;
+        }
+        if scene.step.duration > 0.0 {
+            options.t_end = scene.step.duration * strength;
+        }
+        let summary = settle(&body, &options).map_err(|e| {
+            ProtocolError::new(
+                ErrorCode::ModelFailure,
+                format!("body {}: {e}", scene.body_ids[b]),
+            )
+        })?;
+        let v = summary.terminal_velocity * strength;
+        xi[6 * b..6 * b + 3].copy_from_slice(v.as_slice());
+        let q0 = quaternion(&scene.orientation[b]);
+        let q = summary.orientation * q0;
+        settled[b] = [q.w, q.i, q.j, q.k];
+        steps += summary.steps as u64;
+        time = time.max(summary.samples.last().map_or(0.0, |s| s.t) / strength);
+    }
+    header.steps = steps;
+    header.time_reached = time;
+    let solution = Solution {
+        xi,
+        force: Vec::new(),
+        torque: Vec::new(),
+    };
+    let mut settled_scene = scene.clone();
+    settled_scene.orientation = settled;
+    write_entries(&settled_scene, config, entries, &solution, out);
+    Ok(())
+}
+
+/// A unit quaternion from `[w, x, y, z]` (already normalised by validation).
+pub(super) fn quaternion(q: &[f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
+/// Writes the response entries (spheres, then bodies) in SI from engine-unit results.
+/// Missing results (empty vectors) are written as zeros.
+fn write_entries(
+    scene: &Scene,
+    config: &Configuration,
+    request: &[WireEntry],
+    solution: &Solution,
+    out: &mut Vec<WireEntry>,
+) {
+    let scales: Scales = scene.scales;
+    let (fu, tu, a) = (scales.force_unit(), scales.torque_unit(), scales.radius);
+    let centres = config.body_centres();
+    let body_xi = |b: usize| -> (Vector3<f64>, Vector3<f64>) {
+        match solution.xi.get(6 * b..6 * b + 6) {
+            Some(x) => (
+                Vector3::new(x[0], x[1], x[2]),
+                Vector3::new(x[3], x[4], x[5]),
+            ),
+            None => (Vector3::zeros(), Vector3::zeros()),
+        }
+    };
+    let n_bodies = scene.body_ids.len();
+    let mut body_force = vec![Vector3::zeros(); n_bodies];
+    let mut body_torque = vec![Vector3::zeros(); n_bodies];
+    let spheres = request
+        .iter()
+        .filter(|e| e.kind == EntryKind::Sphere as u32);
+    for (s, entry) in spheres.enumerate() {
+        let b = scene.sphere_body[s];
+        let (v, w) = body_xi(b);
+        let arm = config.positions()[s] - centres[b];
+        let f = solution.force.get(s).copied().unwrap_or_default();
+        let t = solution.torque.get(s).copied().unwrap_or_default();
+        body_force[b] += f;
+        body_torque[b] += t + arm.cross(&f);
+        out.push(WireEntry {
+            velocity: ((v + w.cross(&arm)) * a).into(),
+            angular_velocity: w.into(),
+            force: (f * fu).into(),
+            torque: (t * tu).into(),
+            ..*entry
+        });
+    }
+    let bodies = request.iter().filter(|e| e.kind == EntryKind::Body as u32);
+    for (b, entry) in bodies.enumerate() {
+        let (v, w) = body_xi(b);
+        out.push(WireEntry {
+            position: (centres[b] * a).into(),
+            orientation: scene.orientation[b],
+            velocity: (v * a).into(),
+            angular_velocity: w.into(),
+            force: (body_force[b] * fu).into(),
+            torque: (body_torque[b] * tu).into(),
+            ..*entry
+        });
+    }
+}

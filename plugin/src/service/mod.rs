@@ -1,0 +1,10 @@
+//! The co-simulation service: [`Engine`] answers protocol requests with the engine
+//! (pure, no transport), [`serve`] carries them over iceoryx2 shared memory.
+
+mod body_cache;
+mod engine;
+mod scene_loads;
+mod serve;
+
+pub use engine::{Engine, Reply};
+pub use serve::{serve, ServeError, ServeSummary};

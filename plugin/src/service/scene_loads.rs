@@ -1,0 +1,83 @@
+//! From a validated protocol scene to what the engine needs: models, external loads per
+//! body, and engine errors as protocol errors that name the host's ids.
+
+use crate::geometry::{Configuration, GeometryError};
+use crate::stokesian::{Model, SdError};
+use easd_protocol::{ErrorCode, ModelCode, ProtocolError, Scene};
+use nalgebra::Vector3;
+
+/// The engine model for a requested code; `auto` is the engine default (sd-fts), the
+/// cheapest rung that is exact for a free-space scene of rigid bodies at any separation.
+pub(super) fn model_for(code: ModelCode) -> Model {
+    match code {
+        ModelCode::Auto | ModelCode::SdFts => Model::SdFts,
+        ModelCode::RpyFt => Model::RpyFt,
+        ModelCode::RpyFts => Model::RpyFts,
+        ModelCode::SdFt => Model::SdFt,
+        ModelCode::SdFtsInter => Model::SdFtsInter,
+    }
+}
+
+/// External force and torque on each body about its centroid (engine units):
+/// `F_b = F_body + sum_i F_i`, `T_b = T_body + sum_i (T_i + (x_i - c_b) x F_i)`.
+pub(super) fn body_loads(
+    scene: &Scene,
+    config: &Configuration,
+) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    let centres = config.body_centres();
+    let mut force: Vec<Vector3<f64>> = scene.body_force.iter().map(|f| Vector3::from(*f)).collect();
+    let mut torque: Vec<Vector3<f64>> = scene
+        .body_torque
+        .iter()
+        .map(|t| Vector3::from(*t))
+        .collect();
+    for (s, &b) in scene.sphere_body.iter().enumerate() {
+        let f = Vector3::from(scene.sphere_force[s]);
+        let arm = config.positions()[s] - centres[b];
+        force[b] += f;
+        torque[b] += Vector3::from(scene.sphere_torque[s]) + arm.cross(&f);
+    }
+    (force, torque)
+}
+
+/// A geometry error, with sphere indices replaced by the host's sphere ids and gaps in m.
+pub(super) fn map_geometry_error(error: &GeometryError, scene: &Scene) -> ProtocolError {
+    let id = |i: usize| scene.sphere_ids.get(i).copied().unwrap_or(u64::MAX);
+    let a = scene.scales.radius;
+    match *error {
+        GeometryError::Overlap { i, j, gap } => ProtocolError::new(
+            ErrorCode::Overlap,
+            format!(
+                "spheres {} and {} of different bodies overlap or touch: surface gap {:.6e} m (must be > 0)",
+                id(i),
+                id(j),
+                gap * a
+            ),
+        ),
+        GeometryError::IntraBodyOverlap { i, j, gap } => ProtocolError::new(
+            ErrorCode::Overlap,
+            format!(
+                "spheres {} and {} of one body overlap: surface gap {:.6e} m (tolerance {:e} radii)",
+                id(i),
+                id(j),
+                gap * a,
+                crate::geometry::INTRA_BODY_OVERLAP_TOLERANCE
+            ),
+        ),
+        GeometryError::Empty => ProtocolError::new(ErrorCode::NoSpheres, error.to_string()),
+        GeometryError::NonFinite { .. } => ProtocolError::new(ErrorCode::NonFinite, error.to_string()),
+        GeometryError::LabelCount { .. } => ProtocolError::new(ErrorCode::Internal, error.to_string()),
+    }
+}
+
+/// An engine failure as a protocol error.
+pub(super) fn sd_error(error: SdError) -> ProtocolError {
+    let code = match &error {
+        SdError::Geometry(_) => ErrorCode::Overlap,
+        SdError::FarFieldNotPositiveDefinite { .. }
+        | SdError::BodyResistanceNotPositiveDefinite => ErrorCode::ModelFailure,
+        SdError::TooLarge { .. } => ErrorCode::TooLarge,
+        SdError::StrainNeedsStresslets | SdError::Length { .. } => ErrorCode::Internal,
+    };
+    ProtocolError::new(code, error.to_string())
+}

@@ -1,0 +1,97 @@
+//! Setup and checkpoint files: a scene's state off the step path, as serde structs encoded
+//! with bincode 2 (standard configuration, a magic string and the protocol version first).
+
+use serde::{Deserialize, Serialize};
+
+/// Magic string at the start of every checkpoint.
+pub const CHECKPOINT_MAGIC: &str = "easd-checkpoint";
+
+/// One sphere of a checkpoint (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointSphere {
+    /// Host sphere id.
+    pub id: u64,
+    /// Host body id.
+    pub body: u64,
+    /// Centre, m.
+    pub position: [f64; 3],
+}
+
+/// One body of a checkpoint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointBody {
+    /// Host body id.
+    pub id: u64,
+    /// Orientation `[w, x, y, z]`.
+    pub orientation: [f64; 4],
+}
+
+/// A scene's setup and state at one time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Always [`CHECKPOINT_MAGIC`].
+    pub magic: String,
+    /// Protocol version that wrote it.
+    pub version: u32,
+    /// Sphere radius, m.
+    pub radius: f64,
+    /// Viscosity, Pa s.
+    pub viscosity: f64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Spheres.
+    pub spheres: Vec<CheckpointSphere>,
+    /// Bodies.
+    pub bodies: Vec<CheckpointBody>,
+}
+
+/// Why a checkpoint could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum CodecError {
+    /// The bytes are not a bincode-encoded checkpoint.
+    #[error("not a readable checkpoint: {0}")]
+    Decode(#[from] bincode::error::DecodeError),
+    /// The checkpoint could not be encoded.
+    #[error("checkpoint encoding failed: {0}")]
+    Encode(#[from] bincode::error::EncodeError),
+    /// The magic string or version differs.
+    #[error(
+        "checkpoint magic {magic:?} version {version}; expected {CHECKPOINT_MAGIC:?} version {}",
+        crate::PROTOCOL_VERSION
+    )]
+    Mismatch {
+        /// The magic found.
+        magic: String,
+        /// The version found.
+        version: u32,
+    },
+    /// Bytes are left after the checkpoint.
+    #[error("{0} trailing bytes after the checkpoint")]
+    Trailing(usize),
+}
+
+impl Checkpoint {
+    /// Encodes the checkpoint.
+    pub fn encode(&self) -> Result<Vec<u8>, CodecError> {
+        Ok(bincode::serde::encode_to_vec(
+            self,
+            bincode::config::standard(),
+        )?)
+    }
+
+    /// Decodes a checkpoint and checks its magic string and version.
+    pub fn decode(bytes: &[u8]) -> Result<Self, CodecError> {
+        let (checkpoint, read): (Checkpoint, usize) =
+            bincode::serde::decode_from_slice(bytes, bincode::config::standard())?;
+        if read != bytes.len() {
+            return Err(CodecError::Trailing(bytes.len() - read));
+        }
+        if checkpoint.magic != CHECKPOINT_MAGIC || checkpoint.version != crate::PROTOCOL_VERSION {
+            return Err(CodecError::Mismatch {
+                magic: checkpoint.magic,
+                version: checkpoint.version,
+            });
+        }
+        Ok(checkpoint)
+    }
+}

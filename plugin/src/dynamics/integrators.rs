@@ -15,6 +15,15 @@ pub enum Integrator {
     /// (2003, Future Gener. Comput. Syst. 19:341, the "CF4" scheme): classical RK4 stages
     /// with exponentials; on positions it is classical RK4.
     Rk4,
+    /// Adams-Bashforth of order 2 on the Lie algebra at the current orientation
+    /// (Lie-group Adams method, see [`super::lie`]); RK4 start-up.
+    Ab2,
+    /// Adams-Bashforth of order 4 (thesis A.2.2), started with RK4 steps as the thesis does.
+    Ab4,
+    /// Bogacki & Shampine's embedded 3(2) pair (1989, Appl. Math. Lett. 2:321) as a
+    /// Runge-Kutta-Munthe-Kaas method, with step-size control on the local error of sphere
+    /// positions (translation plus rotation times body radius).
+    Bs32,
 }
 
 impl Integrator {
@@ -23,12 +32,45 @@ impl Integrator {
         match self {
             Integrator::Euler => "euler",
             Integrator::Rk4 => "rk4",
+            Integrator::Ab2 => "ab2",
+            Integrator::Ab4 => "ab4",
+            Integrator::Bs32 => "bs32",
         }
     }
 
-    /// One step of size `h` from `(x, q)` under `velocities(q) = (V, W)` (world frame),
-    /// given `first = velocities(q)` already evaluated by the caller; returns the new
-    /// position and orientation.
+    /// Every integrator.
+    pub const ALL: [Integrator; 5] = [
+        Integrator::Euler,
+        Integrator::Rk4,
+        Integrator::Ab2,
+        Integrator::Ab4,
+        Integrator::Bs32,
+    ];
+
+    /// The order of the global error.
+    pub fn order(self) -> usize {
+        match self {
+            Integrator::Euler => 1,
+            Integrator::Ab2 => 2,
+            Integrator::Bs32 => 3,
+            Integrator::Rk4 | Integrator::Ab4 => 4,
+        }
+    }
+
+    /// Velocity evaluations per step, end-of-step evaluation included (once started, for
+    /// the Adams methods).
+    pub fn evaluations_per_step(self) -> usize {
+        match self {
+            Integrator::Euler | Integrator::Ab2 | Integrator::Ab4 => 1,
+            Integrator::Bs32 => 3,
+            Integrator::Rk4 => 4,
+        }
+    }
+
+    /// One step of size `h` of a single-step method (Euler or RK4; the others take RK4
+    /// steps here) from `(x, q)` under `velocities(q) = (V, W)` (world frame), given
+    /// `first = velocities(q)` already evaluated by the caller; returns the new position and
+    /// orientation.
     pub fn step(
         self,
         x: &Vector3<f64>,
@@ -41,7 +83,7 @@ impl Integrator {
         let (v1, w1) = first;
         match self {
             Integrator::Euler => (x + v1 * h, exp(w1 * h) * q),
-            Integrator::Rk4 => {
+            _ => {
                 let q2 = exp(w1 * (h / 2.0)) * q;
                 let (v2, w2) = velocities(&q2);
                 let q3 = exp(w2 * (h / 2.0)) * q;
@@ -65,14 +107,14 @@ impl fmt::Display for Integrator {
 
 /// An unknown integrator name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown integrator {0:?}; known integrators: euler, rk4")]
+#[error("unknown integrator {0:?}; known integrators: euler, rk4, ab2, ab4, bs32")]
 pub struct UnknownIntegrator(pub String);
 
 impl FromStr for Integrator {
     type Err = UnknownIntegrator;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        [Integrator::Euler, Integrator::Rk4]
+        Integrator::ALL
             .into_iter()
             .find(|i| i.name() == s)
             .ok_or_else(|| UnknownIntegrator(s.to_string()))

@@ -1,11 +1,44 @@
-//! Rigid-body dynamics in Stokes flow (thesis 4.3, 8.1, A.2): no inertia, so body
+//! Rigid-body dynamics in Stokes flow (thesis 4.3, 8.1, 8.2, A.2): no inertia, so body
 //! velocities follow from the mobility problem at each configuration, and positions and
 //! orientations are integrated in time; orientations stay on the rotation group.
+//!
+//! # Entry point
+//! A host (CLI, service) builds a [`Scene`] (from a [`crate::geometry::Configuration`] with
+//! [`Scene::from_configuration`], or from flat arrays of body centres, quaternions
+//! `[w, x, y, z]`, per-sphere body indices and world positions with [`Scene::from_arrays`]),
+//! then calls
+//!
+//! ```text
+//! advance(&mut scene, duration, &AdvanceOptions { integrator, dt, sd, contact_distance,
+//!                                                on_contact, tolerance })
+//!     -> Result<AdvanceReport { t_reached, steps, events, merges, .. }, DynamicsError>
+//! ```
+//!
+//! and reads the new poses from [`Scene::bodies`] (`centre`, `orientation`; the spheres at
+//! [`Scene::world_positions`], ids at [`Scene::sphere_ids`]). One body uses rung 1 (exact,
+//! `O(1)` a step); several use the full mobility problem of the chosen model at every
+//! evaluation. Contacts are located in time and stopped at or merged (see [`advance`]'s
+//! module doc, in `advance.rs`).
 
+mod advance;
 mod body_frame;
+mod contacts;
+mod history;
 mod integrators;
+mod lie;
+mod merge;
+mod scene;
 mod settling;
+mod steppers;
+mod velocities;
 
+pub use advance::{
+    advance, advance_observed, AdvanceOptions, AdvanceReport, ContactEvent, ContactOutcome,
+    DynamicsError, OnContact, CONTACT_BAND, DEFAULT_CONTACT_DISTANCE,
+};
 pub use body_frame::BodyFrameMobility;
 pub use integrators::{Integrator, UnknownIntegrator};
+pub use lie::{Pose, Twist};
+pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{settle, SettleError, SettleOptions, SettleSample, SettleSummary};
+pub use velocities::body_velocities;

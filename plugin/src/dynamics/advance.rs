@@ -1,0 +1,610 @@
+//! The engine's one time-stepping entry point, [`advance`]: rigid bodies in free space under
+//! their external loads, body velocities from the mobility problem at every evaluation
+//! (rung 1 when one body is left), contacts located in time and either reported or merged.
+//!
+//! # Contacts
+//! Two bodies are in contact when the surface gap of some pair of their spheres is at most
+//! the contact distance `delta` (thesis 8.2.1: 0.04% of a diameter, `delta = 0.0008 a`).
+//! After every step the engine checks the gaps at the step's end and at three interior
+//! points of a cubic Hermite interpolant of every sphere's path; if any falls below
+//! `delta`, or a stage of the step overlapped, the step fraction `theta` at which the
+//! closest gap first reaches `delta` is found by bisection, re-integrating the step from its
+//! start each time (RK4 for the Adams methods, the method itself otherwise), until the gap
+//! lies in `[(1 - CONTACT_BAND) delta, delta]`. A contact is therefore never stepped over,
+//! and an accepted state never overlaps.
+//!
+//! On a contact the caller's [`OnContact`] applies: `Stop` ends the call at the contact
+//! (the event is reported; calling again reports it again at once, so the caller must
+//! separate or merge the bodies), `Merge` draws whether the contact sticks (probability
+//! `p`): if so, the two bodies become one rigid body ([`ContactOutcome::Merged`]); if not
+//! ([`ContactOutcome::Bounced`]), the pair goes on moving under hydrodynamics alone and is not
+//! reported again until its gap has reopened beyond `2 delta`. Steps that would make it
+//! overlap are still shortened; lubrication (models `sd-*`) keeps such a pair apart,
+//! far-field-only models may not, and then [`DynamicsError::Overlap`] is returned.
+//!
+//! # Failures
+//! No call leaves a non-finite or overlapping state: a failing step returns an error and
+//! the scene stays at the last accepted state (see [`DynamicsError`]).
+
+use super::contacts::{PairGap, Snapshot};
+use super::history::History;
+use super::integrators::Integrator;
+use super::lie::{Pose, Twist};
+use super::merge::{merge_bodies, sticks};
+use super::scene::Scene;
+use super::steppers::{adams, bs32, cf4, euler, Eval, Step};
+use super::velocities::{poses, prepare, twists_at};
+use crate::geometry::GeometryError;
+use crate::stokesian::{SdError, SdOptions};
+use std::ops::ControlFlow;
+
+/// Default contact distance (thesis 8.2.1): 0.04% of a sphere diameter, in units of `a`.
+pub const DEFAULT_CONTACT_DISTANCE: f64 = 0.0008;
+
+/// Relative width of the band below the contact distance in which a located contact's gap
+/// lies.
+pub const CONTACT_BAND: f64 = 0.01;
+
+/// Smallest step fraction the contact search and overlap shortening go down to, relative to
+/// the step.
+const MIN_FRACTION: f64 = 1e-12;
+
+/// Step fractions at which the Hermite interpolant is checked between a step's ends.
+const INTERIOR: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// What happens when two bodies come into contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OnContact {
+    /// End the call at the contact and report it.
+    Stop,
+    /// Merge the two bodies into one rigid body with this probability (drawn
+    /// reproducibly from `seed`, see the module doc); otherwise let them go on.
+    Merge {
+        /// Sticking probability `p` in `[0, 1]`.
+        sticking_probability: f64,
+        /// Seed of the draws.
+        seed: u64,
+    },
+}
+
+/// How to advance a scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdvanceOptions {
+    /// The integrator.
+    pub integrator: Integrator,
+    /// Time step, `a/u0` (for `bs32`: the first and largest step).
+    pub dt: f64,
+    /// The hydrodynamic model (default `sd-fts`).
+    pub sd: SdOptions,
+    /// Contact distance `delta`, units of `a` (default [`DEFAULT_CONTACT_DISTANCE`]).
+    pub contact_distance: f64,
+    /// What a contact does.
+    pub on_contact: OnContact,
+    /// For `bs32`: the largest local error of a step, as a sphere displacement in `a`.
+    pub tolerance: f64,
+}
+
+impl Default for AdvanceOptions {
+    fn default() -> Self {
+        Self {
+            integrator: Integrator::Rk4,
+            dt: 0.1,
+            sd: SdOptions::default(),
+            contact_distance: DEFAULT_CONTACT_DISTANCE,
+            on_contact: OnContact::Merge {
+                sticking_probability: 1.0,
+                seed: 0,
+            },
+            tolerance: 1e-6,
+        }
+    }
+}
+
+/// What became of a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactOutcome {
+    /// The call stopped at it ([`OnContact::Stop`]).
+    Stopped,
+    /// The bodies merged.
+    Merged,
+    /// The contact did not stick; the bodies go on separately.
+    Bounced,
+}
+
+/// A located contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    /// Scene time of the contact, `a/u0`.
+    pub t: f64,
+    /// Labels of the two bodies (before any merge).
+    pub bodies: [i64; 2],
+    /// Ids of the closest spheres, one of each body.
+    pub spheres: [usize; 2],
+    /// Their surface gap, units of `a` (in `[(1 - CONTACT_BAND) delta, delta]` for a
+    /// located contact, up to `delta` for one present when the call began).
+    pub gap: f64,
+    /// What followed.
+    pub outcome: ContactOutcome,
+}
+
+/// What a call to [`advance`] did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AdvanceReport {
+    /// Simulated time advanced by this call, `a/u0` (the requested duration unless a
+    /// contact stopped it); the scene's absolute time is [`Scene::time`].
+    pub t_reached: f64,
+    /// Accepted steps (shortened ones included).
+    pub steps: usize,
+    /// Steps shortened to end at a contact or to avoid an overlap.
+    pub shortened_steps: usize,
+    /// Steps rejected by the adaptive error control.
+    pub rejected_steps: usize,
+    /// Velocity evaluations (each one a mobility problem, or a rung-1 product).
+    pub evaluations: usize,
+    /// Contacts, in time order.
+    pub events: Vec<ContactEvent>,
+    /// Merges performed.
+    pub merges: usize,
+    /// Smallest surface gap between different bodies over the accepted states (infinite
+    /// for one body).
+    pub min_gap: f64,
+    /// True when a contact (with [`OnContact::Stop`]) or the observer ended the call early.
+    pub stopped: bool,
+}
+
+/// Why [`advance`] failed. The scene is left at its last accepted state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    /// The scene's arrays are inconsistent (lengths, indices, labels, quaternion norms).
+    #[error("invalid scene: {0}")]
+    Input(String),
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    Options(String),
+    /// The spheres do not form a valid configuration (overlap, non-finite values).
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// The hydrodynamics failed, e.g. the body resistance is not positive definite.
+    #[error(transparent)]
+    Sd(#[from] SdError),
+    /// A velocity became non-finite (an unstable step or a degenerate resistance).
+    #[error("non-finite body velocities at t = {t}")]
+    NotFinite {
+        /// Scene time of the failed evaluation.
+        t: f64,
+    },
+    /// No shortening of a step avoided an overlap of two bodies that may not merge.
+    #[error("bodies {bodies:?} cannot avoid overlapping at t = {t} (gap {gap:e} a); use a model with lubrication or let them merge")]
+    Overlap {
+        /// Scene time of the last accepted state.
+        t: f64,
+        /// Labels of the bodies.
+        bodies: [i64; 2],
+        /// Their current gap, units of `a`.
+        gap: f64,
+    },
+    /// The adaptive step fell below `MIN_FRACTION * dt`: the error control cannot be met.
+    #[error("the adaptive step fell to {h:e} at t = {t}; loosen the tolerance")]
+    StepUnderflow {
+        /// Scene time.
+        t: f64,
+        /// The rejected step.
+        h: f64,
+    },
+}
+
+fn validate(duration: f64, o: &AdvanceOptions) -> Result<(), DynamicsError> {
+    let bad = |what: String| Err(DynamicsError::Options(what));
+    if !(duration.is_finite() && duration >= 0.0) {
+        return bad(format!("duration must be finite and >= 0, got {duration}"));
+    }
+    if !(o.dt.is_finite() && o.dt > 0.0) {
+        return bad(format!("dt must be finite and > 0, got {}", o.dt));
+    }
+    if !(o.contact_distance.is_finite() && o.contact_distance > 0.0) {
+        return bad(format!(
+            "contact distance must be finite and > 0, got {}",
+            o.contact_distance
+        ));
+    }
+    if !(o.tolerance > 0.0) {
+        return bad(format!("tolerance must be > 0, got {}", o.tolerance));
+    }
+    if let OnContact::Merge {
+        sticking_probability: p,
+        ..
+    } = o.on_contact
+    {
+        if !(0.0..=1.0).contains(&p) {
+            return bad(format!("sticking probability must be in [0, 1], got {p}"));
+        }
+    }
+    Ok(())
+}
+
+/// Advances `scene` by `duration` (see the module doc); returns what happened.
+pub fn advance(
+    scene: &mut Scene,
+    duration: f64,
+    options: &AdvanceOptions,
+) -> Result<AdvanceReport, DynamicsError> {
+    advance_observed(scene, duration, options, |_, _| ControlFlow::Continue(()))
+}
+
+/// [`advance`] that calls `observer(scene, twists)` after every accepted step with the
+/// body velocities of the new state; `ControlFlow::Break` ends the call there.
+pub fn advance_observed(
+    scene: &mut Scene,
+    duration: f64,
+    options: &AdvanceOptions,
+    mut observer: impl FnMut(&Scene, &[Twist]) -> ControlFlow<()>,
+) -> Result<AdvanceReport, DynamicsError> {
+    validate(duration, options)?;
+    scene.validate()?;
+    let mut run = Run {
+        o: options,
+        report: AdvanceReport {
+            min_gap: f64::INFINITY,
+            ..AdvanceReport::default()
+        },
+    };
+    let start = scene.time;
+    let t_end = start + duration;
+    if run.contacts_now(scene)?.is_break() {
+        return Ok(run.finish(scene, start));
+    }
+    prepare(scene, &options.sd)?;
+    let mut f0 = run.eval(scene, &poses(scene))?;
+    loop {
+        let planned = match options.integrator {
+            Integrator::Bs32 => scene.adaptive_step.unwrap_or(options.dt).min(options.dt),
+            _ => options.dt,
+        };
+        let remaining = t_end - scene.time;
+        if remaining <= 1e-9 * planned {
+            break;
+        }
+        // A remainder within rounding of the planned step is the planned step, so that a
+        // host advancing by `dt` per call keeps the Adams history.
+        let last = remaining <= planned * (1.0 + 1e-9);
+        let h = if last && remaining < planned * (1.0 - 1e-9) {
+            remaining
+        } else {
+            planned
+        };
+        let Some((step, end, theta)) = run.attempt(scene, &f0, h)? else {
+            continue;
+        };
+        let p0 = poses(scene);
+        for (body, pose) in scene.bodies.iter_mut().zip(&step.poses) {
+            body.centre = pose.x;
+            body.orientation = pose.q;
+        }
+        scene.time = if theta == 1.0 && last {
+            t_end
+        } else {
+            scene.time + h * theta
+        };
+        run.report.steps += 1;
+        run.track_history(scene, (&p0, &f0), (&step.poses, &end), h, theta);
+        if let (Integrator::Bs32, Some(error)) = (options.integrator, step.error) {
+            let grow = (0.9 * (options.tolerance / error.max(1e-300)).cbrt()).clamp(0.2, 5.0);
+            scene.adaptive_step = Some((h * theta * grow).min(options.dt));
+        }
+        f0 = end;
+        let merges = run.report.merges;
+        if run.contacts_now(scene)?.is_break() || observer(scene, &f0).is_break() {
+            run.report.stopped = true;
+            return Ok(run.finish(scene, start));
+        }
+        if run.report.merges != merges {
+            prepare(scene, &options.sd)?;
+            f0 = run.eval(scene, &poses(scene))?;
+        }
+    }
+    Ok(run.finish(scene, start))
+}
+
+/// A step tried from the current state.
+enum Trial {
+    /// The adaptive control rejected it with this error estimate.
+    Rejected(f64),
+    /// Overlap in a stage or at the end, or an active gap below the contact band.
+    Crossed,
+    /// An active gap inside the contact band, none below, no overlap: its end state and
+    /// velocities.
+    Contact(Step, Vec<Twist>),
+    /// No overlap, every active gap above the contact distance.
+    Clear(Step, Vec<Twist>),
+}
+
+/// An accepted step, its end velocities and the accepted fraction of the tried step.
+type Accepted = (Step, Vec<Twist>, f64);
+
+struct Run<'a> {
+    o: &'a AdvanceOptions,
+    report: AdvanceReport,
+}
+
+fn is_overlap(e: &DynamicsError) -> bool {
+    matches!(
+        e,
+        DynamicsError::Geometry(GeometryError::Overlap { .. })
+            | DynamicsError::Sd(SdError::Geometry(GeometryError::Overlap { .. }))
+    )
+}
+
+fn snapshot(scene: &Scene, p: &[Pose]) -> Snapshot {
+    let offsets: Vec<&[_]> = scene.bodies.iter().map(|b| b.offsets.as_slice()).collect();
+    Snapshot::at(&offsets, p)
+}
+
+fn radii(scene: &Scene) -> Vec<f64> {
+    scene.bodies.iter().map(|b| b.bounding_radius()).collect()
+}
+
+/// False for a pair that bounced and has not separated since.
+fn active(scene: &Scene, g: &PairGap) -> bool {
+    let pair = (scene.bodies[g.bodies.0].label, scene.bodies[g.bodies.1].label);
+    !scene
+        .non_sticking
+        .iter()
+        .any(|&(a, b)| (a, b) == pair || (b, a) == pair)
+}
+
+impl Run<'_> {
+    fn finish(&mut self, scene: &Scene, start: f64) -> AdvanceReport {
+        self.report.t_reached = scene.time - start;
+        std::mem::take(&mut self.report)
+    }
+
+    fn eval(&mut self, scene: &Scene, p: &[Pose]) -> Result<Vec<Twist>, DynamicsError> {
+        self.report.evaluations += 1;
+        twists_at(scene, p, &self.o.sd)
+    }
+
+    /// `Some(true)`: an active gap inside the contact band and none crossed; `None`:
+    /// crossed; `Some(false)`: clear.
+    fn classify(&self, scene: &Scene, gaps: &[PairGap]) -> Option<bool> {
+        let delta = self.o.contact_distance;
+        let mut contact = false;
+        for g in gaps {
+            if g.gap <= 0.0 {
+                return None;
+            }
+            if active(scene, g) && g.gap <= delta {
+                if g.gap < delta * (1.0 - CONTACT_BAND) {
+                    return None;
+                }
+                contact = true;
+            }
+        }
+        Some(contact)
+    }
+
+    /// The integrator's step of `h` from the scene's state; `fraction`: a shortened
+    /// re-integration, for which the Adams methods take an RK4 step.
+    fn propose(&mut self, scene: &Scene, f0: &[Twist], h: f64, fraction: bool) -> Result<Step, DynamicsError> {
+        let p0 = poses(scene);
+        let radii = radii(scene);
+        let mut count = 0;
+        let o = self.o;
+        let mut eval = |p: &[Pose]| {
+            count += 1;
+            twists_at(scene, p, &o.sd)
+        };
+        let eval: &mut Eval = &mut eval;
+        let step = match o.integrator {
+            Integrator::Euler => Ok(euler(&p0, f0, h)),
+            Integrator::Bs32 => bs32(&p0, f0, h, &radii, eval),
+            Integrator::Ab2 | Integrator::Ab4 => match &scene.history {
+                Some(hist) if !fraction && hist.is_full() && hist.continues(o.integrator, h, &p0) => {
+                    Ok(adams(o.integrator, hist.past(), h))
+                }
+                _ => cf4(&p0, f0, h, eval),
+            },
+            Integrator::Rk4 => cf4(&p0, f0, h, eval),
+        };
+        self.report.evaluations += count;
+        step
+    }
+
+    /// Tries a step of `theta h`.
+    fn trial(&mut self, scene: &Scene, f0: &[Twist], h: f64, theta: f64) -> Result<Trial, DynamicsError> {
+        let fraction = theta != 1.0;
+        let step = match self.propose(scene, f0, h * theta, fraction) {
+            Err(e) if is_overlap(&e) => return Ok(Trial::Crossed),
+            other => other?,
+        };
+        if let (Integrator::Bs32, Some(error), false) = (self.o.integrator, step.error, fraction) {
+            if error > self.o.tolerance {
+                return Ok(Trial::Rejected(error));
+            }
+        }
+        let gaps = snapshot(scene, &step.poses).pair_gaps(&radii(scene), self.o.contact_distance);
+        let Some(contact) = self.classify(scene, &gaps) else {
+            return Ok(Trial::Crossed);
+        };
+        let end = match step.end.clone() {
+            Some(end) => end,
+            None => match self.eval(scene, &step.poses) {
+                Err(e) if is_overlap(&e) => return Ok(Trial::Crossed),
+                other => other?,
+            },
+        };
+        Ok(match contact {
+            true => Trial::Contact(step, end),
+            false => Trial::Clear(step, end),
+        })
+    }
+
+    /// One step from the scene's state: `None` when the adaptive control rejected it (the
+    /// scene's next step is reduced), else the accepted step.
+    fn attempt(&mut self, scene: &mut Scene, f0: &[Twist], h: f64) -> Result<Option<Accepted>, DynamicsError> {
+        let crossed_at = match self.trial(scene, f0, h, 1.0)? {
+            Trial::Rejected(error) => {
+                let next = h * (0.9 * (self.o.tolerance / error).cbrt()).clamp(0.2, 0.9);
+                if next < MIN_FRACTION * self.o.dt {
+                    return Err(DynamicsError::StepUnderflow { t: scene.time, h: next });
+                }
+                scene.adaptive_step = Some(next);
+                self.report.rejected_steps += 1;
+                return Ok(None);
+            }
+            Trial::Contact(step, end) => return Ok(Some((step, end, 1.0))),
+            Trial::Crossed => 1.0,
+            Trial::Clear(step, end) => {
+                // Between the ends: the Hermite interpolant of every sphere's path.
+                let radii = radii(scene);
+                let s0 = snapshot(scene, &poses(scene));
+                let s1 = snapshot(scene, &step.poses);
+                let dip = INTERIOR.iter().copied().find(|&theta| {
+                    let mid = Snapshot::hermite(&s0, &s1, (f0, &end), h, theta);
+                    let gaps = mid.pair_gaps(&radii, self.o.contact_distance);
+                    self.classify(scene, &gaps) != Some(false)
+                });
+                let Some(theta) = dip else {
+                    return Ok(Some((step, end, 1.0)));
+                };
+                match self.trial(scene, f0, h, theta)? {
+                    Trial::Contact(s, e) => {
+                        self.report.shortened_steps += 1;
+                        return Ok(Some((s, e, theta)));
+                    }
+                    Trial::Crossed => theta,
+                    _ => return Ok(Some((step, end, 1.0))),
+                }
+            }
+        };
+        self.locate(scene, f0, h, crossed_at).map(Some)
+    }
+
+    /// Bisection on the step fraction between the clear start (`theta = 0`) and `hi`, where
+    /// a gap has crossed: ends at a contact inside the band or, when only bounced pairs are
+    /// close (no contact to find, an overlap to avoid), at the first clear fraction.
+    fn locate(&mut self, scene: &Scene, f0: &[Twist], h: f64, mut hi: f64) -> Result<Accepted, DynamicsError> {
+        let mut lo = 0.0;
+        while hi - lo > MIN_FRACTION {
+            let mid = 0.5 * (lo + hi);
+            match self.trial(scene, f0, h, mid)? {
+                Trial::Contact(s, e) => {
+                    self.report.shortened_steps += 1;
+                    return Ok((s, e, mid));
+                }
+                Trial::Clear(s, e) => {
+                    if self.only_bounced_close(scene, &s.poses) {
+                        self.report.shortened_steps += 1;
+                        return Ok((s, e, mid));
+                    }
+                    lo = mid;
+                }
+                _ => hi = mid,
+            }
+        }
+        let closest = snapshot(scene, &poses(scene))
+            .pair_gaps(&radii(scene), f64::INFINITY)
+            .into_iter()
+            .min_by(|a, b| a.gap.total_cmp(&b.gap));
+        Err(DynamicsError::Overlap {
+            t: scene.time,
+            bodies: closest.map_or([0, 0], |g| {
+                [scene.bodies[g.bodies.0].label, scene.bodies[g.bodies.1].label]
+            }),
+            gap: closest.map_or(f64::NAN, |g| g.gap),
+        })
+    }
+
+    /// True when no active pair is within four contact distances at `p`.
+    fn only_bounced_close(&self, scene: &Scene, p: &[Pose]) -> bool {
+        let near = 4.0 * self.o.contact_distance;
+        snapshot(scene, p)
+            .pair_gaps(&radii(scene), near)
+            .iter()
+            .all(|g| g.gap > near || !active(scene, g))
+    }
+
+    /// Keeps the Adams history: a full step at the planned spacing extends it, anything
+    /// else restarts it.
+    fn track_history(
+        &self,
+        scene: &mut Scene,
+        start: (&[Pose], &[Twist]),
+        end: (&[Pose], &[Twist]),
+        h: f64,
+        theta: f64,
+    ) {
+        let i = self.o.integrator;
+        if !matches!(i, Integrator::Ab2 | Integrator::Ab4) || theta != 1.0 {
+            scene.history = None;
+            return;
+        }
+        let mut history = match scene.history.take() {
+            Some(hist) if hist.continues(i, h, start.0) => hist,
+            _ => {
+                let mut fresh = History::new(i, h);
+                fresh.push(start.0.to_vec(), start.1.to_vec());
+                fresh
+            }
+        };
+        history.push(end.0.to_vec(), end.1.to_vec());
+        scene.history = Some(history);
+    }
+
+    /// Handles every active pair at or within the contact distance now: reports it and
+    /// stops, or merges / bounces it (repeatedly, until none is left). Also forgets
+    /// bounced pairs whose gap has reopened beyond `2 delta`, and tracks the smallest gap.
+    fn contacts_now(&mut self, scene: &mut Scene) -> Result<ControlFlow<()>, DynamicsError> {
+        let delta = self.o.contact_distance;
+        loop {
+            let gaps = snapshot(scene, &poses(scene)).pair_gaps(&radii(scene), f64::INFINITY);
+            for g in &gaps {
+                self.report.min_gap = self.report.min_gap.min(g.gap);
+            }
+            let labelled: Vec<(i64, i64, f64)> = gaps
+                .iter()
+                .map(|g| (scene.bodies[g.bodies.0].label, scene.bodies[g.bodies.1].label, g.gap))
+                .collect();
+            scene.non_sticking.retain(|&(a, b)| {
+                labelled.iter().any(|&(x, y, gap)| {
+                    ((x, y) == (a, b) || (y, x) == (a, b)) && gap <= 2.0 * delta
+                })
+            });
+            let Some(g) = gaps
+                .iter()
+                .filter(|g| g.gap <= delta && active(scene, g))
+                .min_by(|a, b| a.gap.total_cmp(&b.gap))
+                .copied()
+            else {
+                return Ok(ControlFlow::Continue(()));
+            };
+            let (a, b) = g.bodies;
+            let (ba, bb) = (&scene.bodies[a], &scene.bodies[b]);
+            let mut event = ContactEvent {
+                t: scene.time,
+                bodies: [ba.label, bb.label],
+                spheres: [ba.sphere_ids[g.spheres.0], bb.sphere_ids[g.spheres.1]],
+                gap: g.gap,
+                outcome: ContactOutcome::Stopped,
+            };
+            let OnContact::Merge {
+                sticking_probability,
+                seed,
+            } = self.o.on_contact
+            else {
+                self.report.events.push(event);
+                self.report.stopped = true;
+                return Ok(ControlFlow::Break(()));
+            };
+            if sticks(sticking_probability, seed, event.t, event.spheres) {
+                event.outcome = ContactOutcome::Merged;
+                merge_bodies(scene, a, b);
+                self.report.merges += 1;
+            } else {
+                event.outcome = ContactOutcome::Bounced;
+                scene.non_sticking.push((event.bodies[0], event.bodies[1]));
+                scene.history = None;
+            }
+            self.report.events.push(event);
+        }
+    }
+}

@@ -9,9 +9,11 @@
 //! points of a cubic Hermite interpolant of every sphere's path; if any falls below
 //! `delta`, or a stage of the step overlapped, the step fraction `theta` at which the
 //! closest gap first reaches `delta` is found by bisection, re-integrating the step from its
-//! start each time (RK4 for the Adams methods, the method itself otherwise), until the gap
-//! lies in `[(1 - CONTACT_BAND) delta, delta]`. A contact is therefore never stepped over,
-//! and an accepted state never overlaps.
+//! start each time (RK4 for the Adams methods, the method itself otherwise), to
+//! [`LOCATE_TOLERANCE`] of the step; the state just past the crossing is the contact state.
+//! A contact is therefore never stepped over, and an accepted state never overlaps. A step
+//! that overlaps without a contact (a stage of a too-large step in stiff lubrication, or a
+//! bounced pair) is shortened to its last clear fraction.
 //!
 //! On a contact the caller's [`OnContact`] applies: `Stop` ends the call at the contact
 //! (the event is reported; calling again reports it again at once, so the caller must
@@ -41,12 +43,11 @@ use std::ops::ControlFlow;
 /// Default contact distance (thesis 8.2.1): 0.04% of a sphere diameter, in units of `a`.
 pub const DEFAULT_CONTACT_DISTANCE: f64 = 0.0008;
 
-/// Relative width of the band below the contact distance in which a located contact's gap
-/// lies.
-pub const CONTACT_BAND: f64 = 0.01;
+/// Precision of a located contact in time, as a fraction of the step: the contact search
+/// brackets the crossing of the contact distance to this width (30 bisections).
+pub const LOCATE_TOLERANCE: f64 = 1e-9;
 
-/// Smallest step fraction the contact search and overlap shortening go down to, relative to
-/// the step.
+/// Smallest adaptive step, relative to `dt`.
 const MIN_FRACTION: f64 = 1e-12;
 
 /// Step fractions at which the Hermite interpolant is checked between a step's ends.
@@ -120,8 +121,8 @@ pub struct ContactEvent {
     pub bodies: [i64; 2],
     /// Ids of the closest spheres, one of each body.
     pub spheres: [usize; 2],
-    /// Their surface gap, units of `a` (in `[(1 - CONTACT_BAND) delta, delta]` for a
-    /// located contact, up to `delta` for one present when the call began).
+    /// Their surface gap, units of `a`: at most `delta`, and below it only by the gap's
+    /// change over [`LOCATE_TOLERANCE`] of a step for a located contact.
     pub gap: f64,
     /// What followed.
     pub outcome: ContactOutcome,
@@ -207,7 +208,7 @@ fn validate(duration: f64, o: &AdvanceOptions) -> Result<(), DynamicsError> {
             o.contact_distance
         ));
     }
-    if !(o.tolerance > 0.0) {
+    if o.tolerance.is_nan() || o.tolerance <= 0.0 {
         return bad(format!("tolerance must be > 0, got {}", o.tolerance));
     }
     if let OnContact::Merge {
@@ -309,9 +310,9 @@ pub fn advance_observed(
 enum Trial {
     /// The adaptive control rejected it with this error estimate.
     Rejected(f64),
-    /// Overlap in a stage or at the end, or an active gap below the contact band.
+    /// Overlap in a stage or at the end.
     Crossed,
-    /// An active gap inside the contact band, none below, no overlap: its end state and
+    /// An active gap at or below the contact distance, no overlap: its end state and
     /// velocities.
     Contact(Step, Vec<Twist>),
     /// No overlap, every active gap above the contact distance.
@@ -345,7 +346,10 @@ fn radii(scene: &Scene) -> Vec<f64> {
 
 /// False for a pair that bounced and has not separated since.
 fn active(scene: &Scene, g: &PairGap) -> bool {
-    let pair = (scene.bodies[g.bodies.0].label, scene.bodies[g.bodies.1].label);
+    let pair = (
+        scene.bodies[g.bodies.0].label,
+        scene.bodies[g.bodies.1].label,
+    );
     !scene
         .non_sticking
         .iter()
@@ -363,28 +367,27 @@ impl Run<'_> {
         twists_at(scene, p, &self.o.sd)
     }
 
-    /// `Some(true)`: an active gap inside the contact band and none crossed; `None`:
-    /// crossed; `Some(false)`: clear.
+    /// `None`: some pair overlaps; `Some(true)`: an active gap at or below the contact
+    /// distance; `Some(false)`: clear.
     fn classify(&self, scene: &Scene, gaps: &[PairGap]) -> Option<bool> {
-        let delta = self.o.contact_distance;
-        let mut contact = false;
-        for g in gaps {
-            if g.gap <= 0.0 {
-                return None;
-            }
-            if active(scene, g) && g.gap <= delta {
-                if g.gap < delta * (1.0 - CONTACT_BAND) {
-                    return None;
-                }
-                contact = true;
-            }
+        if gaps.iter().any(|g| g.gap <= 0.0) {
+            return None;
         }
-        Some(contact)
+        Some(
+            gaps.iter()
+                .any(|g| active(scene, g) && g.gap <= self.o.contact_distance),
+        )
     }
 
     /// The integrator's step of `h` from the scene's state; `fraction`: a shortened
     /// re-integration, for which the Adams methods take an RK4 step.
-    fn propose(&mut self, scene: &Scene, f0: &[Twist], h: f64, fraction: bool) -> Result<Step, DynamicsError> {
+    fn propose(
+        &mut self,
+        scene: &Scene,
+        f0: &[Twist],
+        h: f64,
+        fraction: bool,
+    ) -> Result<Step, DynamicsError> {
         let p0 = poses(scene);
         let radii = radii(scene);
         let mut count = 0;
@@ -398,7 +401,9 @@ impl Run<'_> {
             Integrator::Euler => Ok(euler(&p0, f0, h)),
             Integrator::Bs32 => bs32(&p0, f0, h, &radii, eval),
             Integrator::Ab2 | Integrator::Ab4 => match &scene.history {
-                Some(hist) if !fraction && hist.is_full() && hist.continues(o.integrator, h, &p0) => {
+                Some(hist)
+                    if !fraction && hist.is_full() && hist.continues(o.integrator, h, &p0) =>
+                {
                     Ok(adams(o.integrator, hist.past(), h))
                 }
                 _ => cf4(&p0, f0, h, eval),
@@ -410,7 +415,13 @@ impl Run<'_> {
     }
 
     /// Tries a step of `theta h`.
-    fn trial(&mut self, scene: &Scene, f0: &[Twist], h: f64, theta: f64) -> Result<Trial, DynamicsError> {
+    fn trial(
+        &mut self,
+        scene: &Scene,
+        f0: &[Twist],
+        h: f64,
+        theta: f64,
+    ) -> Result<Trial, DynamicsError> {
         let fraction = theta != 1.0;
         let step = match self.propose(scene, f0, h * theta, fraction) {
             Err(e) if is_overlap(&e) => return Ok(Trial::Crossed),
@@ -440,19 +451,26 @@ impl Run<'_> {
 
     /// One step from the scene's state: `None` when the adaptive control rejected it (the
     /// scene's next step is reduced), else the accepted step.
-    fn attempt(&mut self, scene: &mut Scene, f0: &[Twist], h: f64) -> Result<Option<Accepted>, DynamicsError> {
+    fn attempt(
+        &mut self,
+        scene: &mut Scene,
+        f0: &[Twist],
+        h: f64,
+    ) -> Result<Option<Accepted>, DynamicsError> {
         let crossed_at = match self.trial(scene, f0, h, 1.0)? {
             Trial::Rejected(error) => {
                 let next = h * (0.9 * (self.o.tolerance / error).cbrt()).clamp(0.2, 0.9);
                 if next < MIN_FRACTION * self.o.dt {
-                    return Err(DynamicsError::StepUnderflow { t: scene.time, h: next });
+                    return Err(DynamicsError::StepUnderflow {
+                        t: scene.time,
+                        h: next,
+                    });
                 }
                 scene.adaptive_step = Some(next);
                 self.report.rejected_steps += 1;
                 return Ok(None);
             }
-            Trial::Contact(step, end) => return Ok(Some((step, end, 1.0))),
-            Trial::Crossed => 1.0,
+            Trial::Contact(..) | Trial::Crossed => 1.0,
             Trial::Clear(step, end) => {
                 // Between the ends: the Hermite interpolant of every sphere's path.
                 let radii = radii(scene);
@@ -467,11 +485,7 @@ impl Run<'_> {
                     return Ok(Some((step, end, 1.0)));
                 };
                 match self.trial(scene, f0, h, theta)? {
-                    Trial::Contact(s, e) => {
-                        self.report.shortened_steps += 1;
-                        return Ok(Some((s, e, theta)));
-                    }
-                    Trial::Crossed => theta,
+                    Trial::Contact(..) | Trial::Crossed => theta,
                     _ => return Ok(Some((step, end, 1.0))),
                 }
             }
@@ -480,26 +494,29 @@ impl Run<'_> {
     }
 
     /// Bisection on the step fraction between the clear start (`theta = 0`) and `hi`, where
-    /// a gap has crossed: ends at a contact inside the band or, when only bounced pairs are
-    /// close (no contact to find, an overlap to avoid), at the first clear fraction.
-    fn locate(&mut self, scene: &Scene, f0: &[Twist], h: f64, mut hi: f64) -> Result<Accepted, DynamicsError> {
-        let mut lo = 0.0;
-        while hi - lo > MIN_FRACTION {
+    /// the step is not clear, to [`LOCATE_TOLERANCE`]: ends at the first state with an
+    /// active gap at or below the contact distance (a contact), or, when the state just
+    /// past the boundary overlaps (a bounced pair closing, or a stage of a too-large step
+    /// overlapping), at the last clear state (a shortened step).
+    fn locate(
+        &mut self,
+        scene: &Scene,
+        f0: &[Twist],
+        h: f64,
+        mut hi: f64,
+    ) -> Result<Accepted, DynamicsError> {
+        let (mut lo, mut clear, mut contact) = (0.0, None, None);
+        while hi - lo > LOCATE_TOLERANCE {
             let mid = 0.5 * (lo + hi);
             match self.trial(scene, f0, h, mid)? {
-                Trial::Contact(s, e) => {
-                    self.report.shortened_steps += 1;
-                    return Ok((s, e, mid));
-                }
-                Trial::Clear(s, e) => {
-                    if self.only_bounced_close(scene, &s.poses) {
-                        self.report.shortened_steps += 1;
-                        return Ok((s, e, mid));
-                    }
-                    lo = mid;
-                }
-                _ => hi = mid,
+                Trial::Clear(s, e) => (lo, clear) = (mid, Some((s, e, mid))),
+                Trial::Contact(s, e) => (hi, contact) = (mid, Some((s, e, mid))),
+                _ => (hi, contact) = (mid, None),
             }
+        }
+        if let Some(found) = contact.or(clear) {
+            self.report.shortened_steps += 1;
+            return Ok(found);
         }
         let closest = snapshot(scene, &poses(scene))
             .pair_gaps(&radii(scene), f64::INFINITY)
@@ -508,19 +525,13 @@ impl Run<'_> {
         Err(DynamicsError::Overlap {
             t: scene.time,
             bodies: closest.map_or([0, 0], |g| {
-                [scene.bodies[g.bodies.0].label, scene.bodies[g.bodies.1].label]
+                [
+                    scene.bodies[g.bodies.0].label,
+                    scene.bodies[g.bodies.1].label,
+                ]
             }),
             gap: closest.map_or(f64::NAN, |g| g.gap),
         })
-    }
-
-    /// True when no active pair is within four contact distances at `p`.
-    fn only_bounced_close(&self, scene: &Scene, p: &[Pose]) -> bool {
-        let near = 4.0 * self.o.contact_distance;
-        snapshot(scene, p)
-            .pair_gaps(&radii(scene), near)
-            .iter()
-            .all(|g| g.gap > near || !active(scene, g))
     }
 
     /// Keeps the Adams history: a full step at the planned spacing extends it, anything
@@ -562,7 +573,13 @@ impl Run<'_> {
             }
             let labelled: Vec<(i64, i64, f64)> = gaps
                 .iter()
-                .map(|g| (scene.bodies[g.bodies.0].label, scene.bodies[g.bodies.1].label, g.gap))
+                .map(|g| {
+                    (
+                        scene.bodies[g.bodies.0].label,
+                        scene.bodies[g.bodies.1].label,
+                        g.gap,
+                    )
+                })
                 .collect();
             scene.non_sticking.retain(|&(a, b)| {
                 labelled.iter().any(|&(x, y, gap)| {

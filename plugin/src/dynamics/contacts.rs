@@ -51,7 +51,10 @@ impl Snapshot {
         theta: f64,
     ) -> Self {
         let t = theta;
-        let (h00, h10) = (2.0 * t * t * t - 3.0 * t * t + 1.0, t * t * t - 2.0 * t * t + t);
+        let (h00, h10) = (
+            2.0 * t * t * t - 3.0 * t * t + 1.0,
+            t * t * t - 2.0 * t * t + t,
+        );
         let (h01, h11) = (-2.0 * t * t * t + 3.0 * t * t, t * t * t - t * t);
         let blend = |p0: Vector3<f64>, u0: Vector3<f64>, p1: Vector3<f64>, u1: Vector3<f64>| {
             p0 * h00 + u0 * (h10 * h) + p1 * h01 + u1 * (h11 * h)

@@ -29,7 +29,10 @@ impl History {
     pub fn continues(&self, integrator: Integrator, dt: f64, poses: &[Pose]) -> bool {
         self.integrator == integrator
             && self.dt.to_bits() == dt.to_bits()
-            && self.past.front().is_some_and(|(p, _)| p.as_slice() == poses)
+            && self
+                .past
+                .front()
+                .is_some_and(|(p, _)| p.as_slice() == poses)
     }
 
     /// True once the method has all the past states it needs.

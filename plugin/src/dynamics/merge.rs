@@ -73,7 +73,8 @@ mod tests {
             sphere_ids: ids,
             torque: Vector3::new(0.0, 0.0, x),
         };
-        let mut scene = Scene::new(vec![body(4, 0.0, vec![0, 1]), body(2, 5.0, vec![2, 3])]).unwrap();
+        let mut scene =
+            Scene::new(vec![body(4, 0.0, vec![0, 1]), body(2, 5.0, vec![2, 3])]).unwrap();
         let before = scene.world_positions();
         let load = |s: &Scene, about: Vector3<f64>| -> Vector3<f64> {
             s.bodies

@@ -34,7 +34,7 @@ mod velocities;
 
 pub use advance::{
     advance, advance_observed, AdvanceOptions, AdvanceReport, ContactEvent, ContactOutcome,
-    DynamicsError, OnContact, CONTACT_BAND, DEFAULT_CONTACT_DISTANCE,
+    DynamicsError, OnContact, DEFAULT_CONTACT_DISTANCE, LOCATE_TOLERANCE,
 };
 pub use body_frame::BodyFrameMobility;
 pub use integrators::{Integrator, UnknownIntegrator};

@@ -226,7 +226,11 @@ impl Scene {
                     b.label
                 )));
             }
-            let finite = b.centre.iter().chain(b.torque.iter()).all(|c| c.is_finite())
+            let finite = b
+                .centre
+                .iter()
+                .chain(b.torque.iter())
+                .all(|c| c.is_finite())
                 && b.offsets.iter().all(|d| d.iter().all(|c| c.is_finite()));
             if !finite {
                 return Err(DynamicsError::Input(format!(

@@ -1,13 +1,18 @@
 //! Settling of one rigid aggregate under gravity (thesis 8.1): a unit force per sphere
-//! along gravity, no torque about the centroid, velocities from the rung-1 body-frame
-//! mobility, and the thesis' stationarity test: the velocity varies by less than 1% over
-//! the last 200 steps.
+//! along gravity, no torque about the centroid, time stepping by [`super::advance`] (rung 1
+//! for one body, any integrator), and the thesis' stationarity test: the velocity varies by
+//! less than 1% over the last 200 steps, or, with a window in simulated time (the
+//! criterion for adaptive steps), over the last `window_time`.
 
-use super::body_frame::BodyFrameMobility;
+use super::advance::{advance_observed, AdvanceOptions, DynamicsError};
 use super::integrators::Integrator;
+use super::lie::Twist;
+use super::scene::Scene;
+use super::velocities::body_velocities;
 use crate::geometry::Configuration;
 use crate::stokesian::{SdError, SdOptions};
 use nalgebra::{UnitQuaternion, Vector3};
+use std::ops::ControlFlow;
 
 /// What a settling run needs besides the geometry.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +35,9 @@ pub struct SettleOptions {
     pub tolerance: f64,
     /// The hydrodynamic model.
     pub sd: SdOptions,
+    /// For the adaptive `bs32`: the largest local error of a step (sphere displacement,
+    /// units of `a`).
+    pub step_tolerance: f64,
 }
 
 impl Default for SettleOptions {
@@ -43,6 +51,7 @@ impl Default for SettleOptions {
             window_time: None,
             tolerance: 0.01,
             sd: SdOptions::default(),
+            step_tolerance: 1e-6,
         }
     }
 }
@@ -91,12 +100,9 @@ pub enum SettleError {
     /// The scene has more than one body (two-body dynamics is not built yet).
     #[error("settle handles one rigid body; the file has {0}")]
     SeveralBodies(usize),
-    /// The state became non-finite (an unstable step).
-    #[error("the state became non-finite at t = {t}; reduce --dt")]
-    NotFinite {
-        /// Time of the failed step.
-        t: f64,
-    },
+    /// The time integration failed (e.g. non-finite velocities: reduce the step).
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
 }
 
 /// Settles the single rigid body of `config` (see the module doc).
@@ -134,45 +140,58 @@ pub fn settle(
     if config.n_bodies() != 1 {
         return Err(SettleError::SeveralBodies(config.n_bodies()));
     }
-    let mobility = BodyFrameMobility::new(config, &o.sd)?;
-    let force = g * config.len() as f64;
-    let velocities = |q: &UnitQuaternion<f64>| mobility.velocities(q, &force, &Vector3::zeros());
-    let mut x = config.body_centres()[0];
-    let mut q = UnitQuaternion::identity();
-    let mut samples = Vec::new();
+    let mut scene = Scene::from_configuration(config)?;
+    scene.force_per_sphere = g;
+    let sample = |scene: &Scene, twist: &Twist| SettleSample {
+        t: scene.time,
+        position: scene.bodies[0].centre,
+        orientation: scene.bodies[0].orientation,
+        velocity: twist.v,
+        angular_velocity: twist.w,
+    };
+    let first = body_velocities(&mut scene, &o.sd)?[0];
+    let mut samples = vec![sample(&scene, &first)];
     let mut t_stationary = None;
-    let max_steps = (o.t_end / o.dt).round() as usize;
-    for step in 0..=max_steps {
-        let t = step as f64 * o.dt;
-        let (v, w) = velocities(&q);
-        if !(v.iter().chain(w.iter()).all(|c| c.is_finite())) {
-            return Err(SettleError::NotFinite { t });
-        }
-        samples.push(SettleSample {
-            t,
-            position: x,
-            orientation: q,
-            velocity: v,
-            angular_velocity: w,
-        });
-        if samples.len() > window {
-            let recent = &samples[samples.len() - window - 1..];
-            let deviation = recent
-                .iter()
-                .map(|s| (s.velocity - v).norm())
-                .fold(0.0, f64::max);
-            if deviation <= o.tolerance * v.norm() {
-                t_stationary = Some(t);
-                break;
+    let steps = (o.t_end / o.dt).round();
+    let advance_options = AdvanceOptions {
+        integrator: o.integrator,
+        dt: o.dt,
+        sd: o.sd,
+        tolerance: o.step_tolerance,
+        ..AdvanceOptions::default()
+    };
+    let stationary = |samples: &[SettleSample]| -> bool {
+        let now = samples.last().expect("at least one sample");
+        let recent = match o.window_time {
+            Some(time) => {
+                let from = now.t - time * (1.0 + 1e-9);
+                if from < 0.0 {
+                    return false;
+                }
+                &samples[samples.partition_point(|s| s.t < from)..]
             }
-        }
-        if step == max_steps {
-            break;
-        }
-        let (x_new, q_new) = o.integrator.step(&x, &q, o.dt, (v, w), velocities);
-        x = x_new;
-        q = q_new;
-    }
+            None if samples.len() > window => &samples[samples.len() - window - 1..],
+            None => return false,
+        };
+        let deviation = recent
+            .iter()
+            .map(|s| (s.velocity - now.velocity).norm())
+            .fold(0.0, f64::max);
+        deviation <= o.tolerance * now.velocity.norm()
+    };
+    advance_observed(
+        &mut scene,
+        steps * o.dt,
+        &advance_options,
+        |scene, twists| {
+            samples.push(sample(scene, &twists[0]));
+            if stationary(&samples) {
+                t_stationary = Some(scene.time);
+                return ControlFlow::Break(());
+            }
+            ControlFlow::Continue(())
+        },
+    )?;
     let last = *samples.last().expect("at least the initial sample");
     Ok(SettleSummary {
         terminal_velocity: last.velocity,

@@ -25,9 +25,12 @@ pub(crate) struct Step {
 /// Velocity evaluation of a set of poses.
 pub(crate) type Eval<'a> = dyn FnMut(&[Pose]) -> Result<Vec<Twist>, DynamicsError> + 'a;
 
+/// A weighted stage: coefficient, stage twists, their Lie-algebra increments.
+type Term<'a> = (f64, &'a [Twist], &'a [Vector3<f64>]);
+
 /// Poses `x + h sum_j a_j V_j`, `exp(sum_j h a_j K_j) Q` for stage twists `k` with Lie
 /// algebra increments `K_j` (`omega[j]`).
-fn combine(p0: &[Pose], h: f64, terms: &[(f64, &[Twist], &[Vector3<f64>])]) -> Vec<Pose> {
+fn combine(p0: &[Pose], h: f64, terms: &[Term]) -> Vec<Pose> {
     p0.iter()
         .enumerate()
         .map(|(b, p)| {
@@ -74,7 +77,12 @@ pub(crate) fn euler(p0: &[Pose], k1: &[Twist], h: f64) -> Step {
 /// CF4, the commutator-free Lie group method of order 4 (Celledoni, Marthinsen & Owren
 /// 2003, Future Gener. Comput. Syst. 19:341): classical RK4 stages
 /// with exponentials of stage angular velocities; classical RK4 on positions.
-pub(crate) fn cf4(p0: &[Pose], k1: &[Twist], h: f64, eval: &mut Eval) -> Result<Step, DynamicsError> {
+pub(crate) fn cf4(
+    p0: &[Pose],
+    k1: &[Twist],
+    h: f64,
+    eval: &mut Eval,
+) -> Result<Step, DynamicsError> {
     let stage = |base: &[Pose], k: &[(f64, &[Twist])]| -> Vec<Pose> {
         base.iter()
             .zip(p0)
@@ -224,5 +232,94 @@ pub(crate) fn adams(integrator: Integrator, past: &Past, h: f64) -> Step {
         poses,
         end: None,
         error: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// A smooth pose-dependent field: the body axis `b = Q e_x` turns towards `-y` like a
+    /// settling dumbbell, `W = k b x (-y) + Q (0, 0, 0.3)`, and the body translates with
+    /// `V = Q (1, 2, 3) + 0.1 x`.
+    fn field(p: &[Pose]) -> Result<Vec<Twist>, DynamicsError> {
+        Ok(p.iter()
+            .map(|p| Twist {
+                v: p.q * Vector3::new(1.0, 2.0, 3.0) + p.x * 0.1,
+                w: (p.q * Vector3::x()).cross(&-Vector3::y()) * 0.8
+                    + p.q * Vector3::new(0.0, 0.0, 0.3),
+            })
+            .collect())
+    }
+
+    fn integrate(integrator: Integrator, h: f64, t: f64) -> Pose {
+        let mut p = vec![Pose {
+            x: Vector3::zeros(),
+            q: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.2),
+        }];
+        let mut past = Past::new();
+        let mut eval = field;
+        for _ in 0..(t / h).round() as usize {
+            let k1 = field(&p).unwrap();
+            past.push_front((p.clone(), k1.clone()));
+            let step = match integrator {
+                Integrator::Euler => euler(&p, &k1, h),
+                Integrator::Bs32 => bs32(&p, &k1, h, &[1.0], &mut eval).unwrap(),
+                Integrator::Ab2 | Integrator::Ab4 if past.len() >= adams_steps(integrator) => {
+                    adams(integrator, &past, h)
+                }
+                _ => cf4(&p, &k1, h, &mut eval).unwrap(),
+            };
+            p = step.poses;
+        }
+        p[0]
+    }
+
+    #[test]
+    fn measured_orders_match_the_theory() {
+        // Errors against a fine RK4 solution at steps 0.1 and 0.05 to t = 4; measured order
+        // within 0.3 of the theoretical one (the bound).
+        let t = 4.0;
+        let reference = integrate(Integrator::Rk4, 1e-3, t);
+        for integrator in Integrator::ALL {
+            let error = |h: f64| {
+                let p = integrate(integrator, h, t);
+                (p.x - reference.x).norm() + p.q.angle_to(&reference.q)
+            };
+            let (e1, e2) = (error(0.1), error(0.05));
+            let measured = (e1 / e2).log2();
+            let order = integrator.order() as f64;
+            assert!(
+                (measured - order).abs() < 0.3,
+                "{integrator}: order {measured:.2} (errors {e1:.2e}, {e2:.2e})"
+            );
+        }
+    }
+
+    #[test]
+    fn orientations_stay_unit_quaternions() {
+        for integrator in Integrator::ALL {
+            let p = integrate(integrator, 0.3, 60.0);
+            assert!(
+                (p.q.into_inner().norm() - 1.0).abs() < 1e-12,
+                "{integrator}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_embedded_error_estimate_is_third_order() {
+        // Local error of the second-order companion: O(h^3), so halving h divides the
+        // estimate by 8 (within 0.3 in the exponent).
+        let p = [Pose {
+            x: Vector3::zeros(),
+            q: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.2),
+        }];
+        let k1 = field(&p).unwrap();
+        let mut eval = field;
+        let mut e = |h: f64| bs32(&p, &k1, h, &[1.0], &mut eval).unwrap().error.unwrap();
+        let measured = (e(0.1) / e(0.05)).log2();
+        assert!((measured - 3.0).abs() < 0.3, "{measured}");
     }
 }

@@ -96,11 +96,7 @@ pub(crate) fn twists_at(
     }
 }
 
-fn full_twists(
-    scene: &Scene,
-    poses: &[Pose],
-    sd: &SdOptions,
-) -> Result<Vec<Twist>, DynamicsError> {
+fn full_twists(scene: &Scene, poses: &[Pose], sd: &SdOptions) -> Result<Vec<Twist>, DynamicsError> {
     let mut positions = Vec::with_capacity(scene.n_spheres());
     let mut labels = Vec::with_capacity(scene.n_spheres());
     for (b, (body, pose)) in scene.bodies.iter().zip(poses).enumerate() {

@@ -7,4 +7,5 @@ mod invariants;
 mod reference_data;
 mod single_sphere;
 mod sphere_chain;
+mod two_body_dynamics;
 mod two_spheres;

@@ -19,10 +19,12 @@
 //! (the event is reported; calling again reports it again at once, so the caller must
 //! separate or merge the bodies), `Merge` draws whether the contact sticks (probability
 //! `p`): if so, the two bodies become one rigid body ([`ContactOutcome::Merged`]); if not
-//! ([`ContactOutcome::Bounced`]), the pair goes on moving under hydrodynamics alone and is not
-//! reported again until its gap has reopened beyond `2 delta`. Steps that would make it
-//! overlap are still shortened; lubrication (models `sd-*`) keeps such a pair apart,
-//! far-field-only models may not, and then [`DynamicsError::Overlap`] is returned.
+//! ([`ContactOutcome::Bounced`]), the pair goes on as two bodies, touching like hard
+//! spheres: while its gap is at most `delta`, normal contact forces (the least that stop
+//! it approaching) act at its closest spheres, so it may slide, roll and separate but not
+//! close further; it is not reported again until its gap has reopened beyond `2 delta`.
+//! Steps that would still make it overlap are shortened, and if none avoids it
+//! [`DynamicsError::Overlap`] is returned.
 //!
 //! # Failures
 //! No call leaves a non-finite or overlapping state: a failing step returns an error and
@@ -364,7 +366,7 @@ impl Run<'_> {
 
     fn eval(&mut self, scene: &Scene, p: &[Pose]) -> Result<Vec<Twist>, DynamicsError> {
         self.report.evaluations += 1;
-        twists_at(scene, p, &self.o.sd)
+        twists_at(scene, p, &self.o.sd, self.o.contact_distance)
     }
 
     /// `None`: some pair overlaps; `Some(true)`: an active gap at or below the contact
@@ -394,7 +396,7 @@ impl Run<'_> {
         let o = self.o;
         let mut eval = |p: &[Pose]| {
             count += 1;
-            twists_at(scene, p, &o.sd)
+            twists_at(scene, p, &o.sd, o.contact_distance)
         };
         let eval: &mut Eval = &mut eval;
         let step = match o.integrator {

@@ -6,14 +6,18 @@
 //! The hydrodynamics works about each body's centroid `c`; for the caller's reference
 //! point `x`, with `r = x - c`, the torque about the centroid is `T_c = T_x + r x F` and the
 //! reference point moves with `V_x = V_c + W x r` (rigid-body kinematics).
+//!
+//! Bodies that touched without sticking are kept from approaching further by normal
+//! contact forces at their closest spheres, the least forces that do so (a linear
+//! complementarity problem on the mobility; see `constraint_correction`).
 
 use super::advance::DynamicsError;
 use super::body_frame::BodyFrameMobility;
 use super::lie::{Pose, Twist};
 use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
-use crate::stokesian::{SdOptions, StokesianSystem};
-use nalgebra::Vector3;
+use crate::stokesian::{SdError, SdOptions, StokesianSystem};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 /// The rung-1 mobility of a one-body scene, with what it was computed for.
 #[derive(Debug, Clone)]
@@ -69,11 +73,13 @@ pub(crate) fn poses(scene: &Scene) -> Vec<Pose> {
 }
 
 /// Velocities of the scene's bodies if they stood at `poses` (the scene's geometry and
-/// loads, other poses). Call [`prepare`] first. Every returned twist is finite.
+/// loads, other poses). Call [`prepare`] first. Bounced pairs within `contact_distance`
+/// are kept from approaching by normal contact forces. Every returned twist is finite.
 pub(crate) fn twists_at(
     scene: &Scene,
     poses: &[Pose],
     sd: &SdOptions,
+    contact_distance: f64,
 ) -> Result<Vec<Twist>, DynamicsError> {
     let f = scene.force_per_sphere;
     let twists = match (&scene.rung1, scene.bodies.as_slice()) {
@@ -88,7 +94,7 @@ pub(crate) fn twists_at(
                 w,
             }]
         }
-        _ => full_twists(scene, poses, sd)?,
+        _ => full_twists(scene, poses, sd, contact_distance)?,
     };
     match twists.iter().all(Twist::is_finite) {
         true => Ok(twists),
@@ -96,7 +102,12 @@ pub(crate) fn twists_at(
     }
 }
 
-fn full_twists(scene: &Scene, poses: &[Pose], sd: &SdOptions) -> Result<Vec<Twist>, DynamicsError> {
+fn full_twists(
+    scene: &Scene,
+    poses: &[Pose],
+    sd: &SdOptions,
+    contact_distance: f64,
+) -> Result<Vec<Twist>, DynamicsError> {
     let mut positions = Vec::with_capacity(scene.n_spheres());
     let mut labels = Vec::with_capacity(scene.n_spheres());
     for (b, (body, pose)) in scene.bodies.iter().zip(poses).enumerate() {
@@ -111,8 +122,17 @@ fn full_twists(scene: &Scene, poses: &[Pose], sd: &SdOptions) -> Result<Vec<Twis
         let torque_c = body.torque + (pose.x - c).cross(&force);
         external.extend(force.iter().chain(torque_c.iter()));
     }
-    let xi = StokesianSystem::new(&config, sd)?.body_velocities(&external)?;
+    let resistance = StokesianSystem::new(&config, sd)?.body_resistance();
+    let cholesky = resistance
+        .cholesky()
+        .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
+    let mut xi = cholesky.solve(&DVector::from_vec(external));
+    let rows = contact_rows(scene, &config, &centroids, contact_distance);
+    if !rows.is_empty() {
+        xi += constraint_correction(&cholesky, &xi, &rows);
+    }
     Ok(xi
+        .as_slice()
         .chunks_exact(6)
         .zip(poses)
         .zip(&centroids)
@@ -127,13 +147,89 @@ fn full_twists(scene: &Scene, poses: &[Pose], sd: &SdOptions) -> Result<Vec<Twis
         .collect())
 }
 
+/// For every pair of spheres of a bounced body pair (see [`super::advance`]) at or within
+/// the contact distance, the row `J` with `J xi` = the normal separation rate
+/// `n . (u_j - u_i)` (`u = V + W x (p - c)`, `n` from sphere `i` to sphere `j`).
+fn contact_rows(
+    scene: &Scene,
+    config: &Configuration,
+    centroids: &[Vector3<f64>],
+    contact_distance: f64,
+) -> Vec<DVector<f64>> {
+    let body_of = config.body_of();
+    let p = config.positions();
+    let index = |label: i64| scene.bodies.iter().position(|b| b.label == label);
+    let bounced: Vec<(usize, usize)> = scene
+        .non_sticking
+        .iter()
+        .filter_map(|&(la, lb)| Some((index(la)?, index(lb)?)))
+        .collect();
+    let mut rows = Vec::new();
+    if bounced.is_empty() {
+        return rows;
+    }
+    for (i, j) in config.pairs_within(2.0 + contact_distance) {
+        let (a, b) = (body_of[i], body_of[j]);
+        if !bounced.contains(&(a, b)) && !bounced.contains(&(b, a)) {
+            continue;
+        }
+        let n = (p[j] - p[i]).normalize();
+        let mut row = DVector::zeros(6 * scene.bodies.len());
+        let ri = (p[i] - centroids[a]).cross(&n);
+        let rj = (p[j] - centroids[b]).cross(&n);
+        for k in 0..3 {
+            row[6 * a + k] = -n[k];
+            row[6 * a + 3 + k] = -ri[k];
+            row[6 * b + k] = n[k];
+            row[6 * b + 3 + k] = rj[k];
+        }
+        rows.push(row);
+    }
+    rows
+}
+
+/// The velocity change from normal contact forces `lambda >= 0` (pushing the spheres
+/// apart) that make no constrained pair approach: the linear complementarity problem
+/// `s = J xi0 + A lambda >= 0`, `lambda >= 0`, `s . lambda = 0` with the Delassus matrix
+/// `A = J M J^T` (`M = R_body^-1`), solved by projected Gauss-Seidel (Jean & Moreau's
+/// non-smooth contact dynamics, here without inertia), 100 sweeps: exact for one contact,
+/// converged for the few contacts of bounced pairs.
+fn constraint_correction(
+    cholesky: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    xi0: &DVector<f64>,
+    rows: &[DVector<f64>],
+) -> DVector<f64> {
+    let k = rows.len();
+    let mj: Vec<DVector<f64>> = rows.iter().map(|r| cholesky.solve(r)).collect();
+    let a = DMatrix::from_fn(k, k, |i, j| rows[i].dot(&mj[j]));
+    let s0: Vec<f64> = rows.iter().map(|r| r.dot(xi0)).collect();
+    let mut lambda = vec![0.0; k];
+    for _ in 0..100 {
+        for i in 0..k {
+            let rest: f64 = (0..k)
+                .filter(|&j| j != i)
+                .map(|j| a[(i, j)] * lambda[j])
+                .sum();
+            lambda[i] = (-(s0[i] + rest) / a[(i, i)]).max(0.0);
+        }
+    }
+    mj.iter()
+        .zip(&lambda)
+        .fold(DVector::zeros(xi0.len()), |acc, (m, l)| acc + m * *l)
+}
+
 /// Velocities of every body of `scene` in its current poses under its external loads,
 /// with model `sd`: rung 1 for one body (cached in the scene), the full mobility problem
 /// otherwise. The reference point of each body moves with `v`.
 pub fn body_velocities(scene: &mut Scene, sd: &SdOptions) -> Result<Vec<Twist>, DynamicsError> {
     scene.validate()?;
     prepare(scene, sd)?;
-    twists_at(scene, &poses(scene), sd)
+    twists_at(
+        scene,
+        &poses(scene),
+        sd,
+        super::advance::DEFAULT_CONTACT_DISTANCE,
+    )
 }
 
 #[cfg(test)]
@@ -163,7 +259,7 @@ mod tests {
         scene.force_per_sphere = Vector3::new(0.2, -1.0, 0.1);
         let sd = SdOptions::default();
         let fast = body_velocities(&mut scene, &sd).unwrap()[0];
-        let full = full_twists(&scene, &poses(&scene), &sd).unwrap()[0];
+        let full = full_twists(&scene, &poses(&scene), &sd, 0.0).unwrap()[0];
         let scale = fast.v.norm();
         assert!((fast.v - full.v).norm() < 1e-9 * scale);
         assert!((fast.w - full.w).norm() < 1e-9 * scale);

@@ -244,3 +244,39 @@ fn settle_reports_the_contract_fields() {
         "unknown integrator",
     );
 }
+
+#[test]
+fn collide_reports_a_contact_and_writes_an_extended_xyz_trajectory() {
+    // Head-on (dx = 0.5): the vertical trimer lands on the horizontal one; far apart
+    // (dx = 3) they pass. The trajectory has one 6-sphere frame per recorded step.
+    let dir = xyz_file("unused.xyz", "1\n\nS 0 0 0\n");
+    let trajectory = dir.with_file_name("collide.xyz");
+    let v = json(&easd(&[
+        "collide",
+        "--dx",
+        "0.5",
+        "--dt",
+        "0.1",
+        "--json",
+        "--trajectory",
+        trajectory.to_str().unwrap(),
+        "--every",
+        "5",
+    ]));
+    assert_eq!(v["outcome"], "contact", "{v}");
+    let event = &v["events"][0];
+    assert!(event["gap"].as_f64().unwrap() <= 0.0008);
+    assert_eq!(event["t"], v["t_contact"]);
+    let text = std::fs::read_to_string(&trajectory).unwrap();
+    let frames = text
+        .lines()
+        .filter(|l| l.starts_with("Properties="))
+        .count();
+    let steps = v["steps"].as_u64().unwrap() as usize;
+    assert_eq!(frames, 1 + steps / 5);
+    assert!(text.starts_with("6\nProperties=species:S:1:pos:R:3:body:I:1 Time=0\n"));
+    let pass = json(&easd(&["collide", "--dx", "3", "--dt", "0.2", "--json"]));
+    assert_eq!(pass["outcome"], "pass", "{pass}");
+    assert_one_line_error(&easd(&["collide", "--scene", "x"]), "unknown scene");
+    assert_one_line_error(&easd(&["collide", "--dt", "nan"]), "dt");
+}

@@ -2,14 +2,14 @@
 
 use super::{
     Boundary, CharacterizeArgs, Cli, Command, DragArgs, GenerateArgs, Generator, RenderArgs,
-    ResistanceArgs, SceneArgs, SettleArgs,
+    ResistanceArgs, SceneArgs,
 };
 use crate::characterize::{
     collision_radius, contact_components, longest_distance, mass_radius_dimension, projected_area,
     radius_of_gyration, CONTACT_TOLERANCE,
 };
 use crate::correlations::{posdrag, PosdragError};
-use crate::dynamics::{settle, Integrator, SettleError, SettleOptions, UnknownIntegrator};
+use crate::dynamics::{DynamicsError, SettleError, UnknownIntegrator};
 use crate::generate::{dlca, tunable, DlcaOptions, GenerateError};
 use crate::geometry::{parse_xyz, write_xyz, Configuration, GeometryError, XyzError, XyzGeometry};
 use crate::stokesian::{
@@ -54,6 +54,9 @@ pub enum CliError {
     /// The settling run failed.
     #[error(transparent)]
     Settle(#[from] SettleError),
+    /// The time integration failed.
+    #[error(transparent)]
+    Dynamics(#[from] DynamicsError),
     /// Unknown integrator name.
     #[error(transparent)]
     Integrator(#[from] UnknownIntegrator),
@@ -81,7 +84,8 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
         Command::Characterize(args) => characterize(args),
         Command::Render(args) => render(args),
         Command::Generate(args) => generate(args),
-        Command::Settle(args) => settle_command(args),
+        Command::Settle(args) => super::dynamics::settle_command(args),
+        Command::Collide(args) => super::dynamics::collide_command(args),
     }
 }
 
@@ -90,7 +94,7 @@ struct Scene {
     options: SdOptions,
 }
 
-fn read_geometry(file: &std::path::Path) -> Result<XyzGeometry, CliError> {
+pub(super) fn read_geometry(file: &std::path::Path) -> Result<XyzGeometry, CliError> {
     let path = file.display().to_string();
     let text = std::fs::read_to_string(file).map_err(|source| CliError::Read {
         path: path.clone(),
@@ -344,93 +348,6 @@ fn generate(args: &GenerateArgs) -> Result<String, CliError> {
     }
 }
 
-fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
-    let integrator: Integrator = args.integrator.parse()?;
-    let model: Model = args.model.parse()?;
-    let gravity = parse_vector(&args.gravity, "--gravity")?;
-    let xyz = read_geometry(&args.file)?;
-    let config = Configuration::new(xyz.positions, &xyz.labels)?;
-    let options = SettleOptions {
-        dt: args.dt,
-        t_end: args.t_end,
-        integrator,
-        gravity,
-        window_time: args.window_time,
-        sd: SdOptions {
-            model,
-            ..SdOptions::default()
-        },
-        ..SettleOptions::default()
-    };
-    let start = Instant::now();
-    let summary = settle(&config, &options)?;
-    let wall_s = start.elapsed().as_secs_f64();
-    if let Some(path) = &args.csv {
-        let mut csv = String::from("t,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz\n");
-        for s in &summary.samples {
-            let q = s.orientation.quaternion();
-            let row = [
-                s.t,
-                s.position.x,
-                s.position.y,
-                s.position.z,
-                q.w,
-                q.i,
-                q.j,
-                q.k,
-            ]
-            .into_iter()
-            .chain(s.velocity.iter().copied())
-            .chain(s.angular_velocity.iter().copied())
-            .map(|v| v.to_string())
-            .collect::<Vec<_>>()
-            .join(",");
-            csv.push_str(&row);
-            csv.push('\n');
-        }
-        std::fs::write(path, csv).map_err(|e| CliError::Write {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-    }
-    let q = summary.orientation.quaternion();
-    let v = summary.terminal_velocity;
-    let value = json!({
-        "n": config.len(),
-        "model": model.name(),
-        "integrator": integrator.name(),
-        "terminal_velocity": [v.x, v.y, v.z],
-        "terminal_speed": summary.terminal_speed,
-        "orientation": [q.w, q.i, q.j, q.k],
-        "t_stationary": summary.t_stationary,
-        "steps": summary.steps,
-        "wall_s": wall_s,
-    });
-    Ok(if args.json {
-        value.to_string()
-    } else {
-        format!(
-            "{} spheres, model {}, integrator {}, {} steps, {:.3} s\nterminal velocity [{:.6}, {:.6}, {:.6}] u0 (speed {:.6}), stationary at t = {}\norientation [w,x,y,z] = [{:.6}, {:.6}, {:.6}, {:.6}]\n",
-            config.len(),
-            model,
-            integrator,
-            summary.steps,
-            wall_s,
-            v.x,
-            v.y,
-            v.z,
-            summary.terminal_speed,
-            summary
-                .t_stationary
-                .map_or("not reached".to_string(), |t| format!("{t:.1} a/u0")),
-            q.w,
-            q.i,
-            q.j,
-            q.k
-        )
-    })
-}
-
 fn centres(config: &Configuration) -> Vec<[f64; 3]> {
     config
         .body_centres()
@@ -439,7 +356,7 @@ fn centres(config: &Configuration) -> Vec<[f64; 3]> {
         .collect()
 }
 
-fn parse_vector(text: &str, option: &str) -> Result<Vector3<f64>, CliError> {
+pub(super) fn parse_vector(text: &str, option: &str) -> Result<Vector3<f64>, CliError> {
     let parts: Vec<f64> = text
         .split(',')
         .map(|p| p.trim().parse::<f64>())

@@ -2,6 +2,7 @@
 //! non-zero exit; field names of the JSON output are a contract.
 
 mod commands;
+mod dynamics;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -35,6 +36,72 @@ pub enum Command {
     Generate(GenerateArgs),
     /// Settle one rigid aggregate under gravity to its stationary orientation.
     Settle(SettleArgs),
+    /// Two linear trimers settling towards each other (thesis 8.2): contact or pass.
+    Collide(CollideArgs),
+}
+
+/// `easd collide`.
+#[derive(Debug, Args)]
+pub struct CollideArgs {
+    /// Scene: collision (vertical trimer above a horizontal one, thesis 8.2.2), t, l or
+    /// inclined (thesis 8.2.1).
+    #[arg(long, default_value = "collision")]
+    pub scene: String,
+    /// Offset of the upper trimer across the lower one, units of a (collision scene).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub dx: f64,
+    /// Offset of the upper trimer along the lower one, units of a (collision scene).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub dz: f64,
+    /// Starting surface gap, units of a [default: 4 (collision), 1 (t, l), 8.19 (inclined)].
+    #[arg(long)]
+    pub d_min: Option<f64>,
+    /// Inclination of the upper trimer from the horizontal, degrees (inclined scene).
+    #[arg(long, default_value_t = 61.82)]
+    pub phi: f64,
+    /// Time step in a/u0 (bs32: the first and largest step).
+    #[arg(long, default_value_t = 0.05)]
+    pub dt: f64,
+    /// Largest simulated time in a/u0.
+    #[arg(long, default_value_t = 200.0)]
+    pub t_end: f64,
+    /// Integrator: euler, rk4, ab2, ab4, bs32.
+    #[arg(long, default_value = "rk4")]
+    pub integrator: String,
+    /// Local error tolerance of bs32 (sphere displacement per step, units of a).
+    #[arg(long, default_value_t = 1e-6)]
+    pub tolerance: f64,
+    /// Model: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter.
+    #[arg(long, default_value = "sd-fts")]
+    pub model: String,
+    /// Contact distance (surface gap), units of a.
+    #[arg(long, default_value_t = 0.0008)]
+    pub contact_distance: f64,
+    /// Merge bodies on contact (with --sticking-probability) instead of stopping.
+    #[arg(long)]
+    pub merge: bool,
+    /// Probability that a contact sticks (with --merge).
+    #[arg(long, default_value_t = 1.0)]
+    pub sticking_probability: f64,
+    /// Seed of the sticking draws.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write every --every-th step as extended XYZ (OVITO), spheres labelled by body.
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// Trajectory and CSV sampling: every this many steps.
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
+    /// Write the time series (t, body, position, orientation, velocities, inclination,
+    /// min gap) as CSV, one row per body and sample.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Show progress on stderr (default: only when stderr is a terminal).
+    #[arg(long)]
+    pub progress: bool,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `easd settle`.
@@ -48,9 +115,12 @@ pub struct SettleArgs {
     /// Largest simulated time in a/u0.
     #[arg(long, default_value_t = 1000.0)]
     pub t_end: f64,
-    /// Integrator: euler, rk4.
+    /// Integrator: euler, rk4, ab2, ab4, bs32.
     #[arg(long, default_value = "rk4")]
     pub integrator: String,
+    /// Local error tolerance of bs32 (sphere displacement per step, units of a).
+    #[arg(long, default_value_t = 1e-6)]
+    pub tolerance: f64,
     /// Direction of gravity `x,y,z` (unit force per sphere along it).
     #[arg(long, default_value = "0,-1,0", allow_hyphen_values = true)]
     pub gravity: String,
@@ -63,6 +133,12 @@ pub struct SettleArgs {
     /// Write the time series (t, position, orientation, velocity, angular velocity) as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write every --every-th step as extended XYZ (OVITO).
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// Trajectory sampling: every this many steps.
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

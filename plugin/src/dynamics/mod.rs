@@ -30,6 +30,7 @@ mod merge;
 mod scene;
 mod settling;
 mod steppers;
+mod trimers;
 mod velocities;
 
 pub use advance::{
@@ -41,4 +42,5 @@ pub use integrators::{Integrator, UnknownIntegrator};
 pub use lie::{Pose, Twist};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{settle, SettleError, SettleOptions, SettleSample, SettleSummary};
+pub use trimers::{inclination_deg, linear_trimer, TrimerScene};
 pub use velocities::body_velocities;

@@ -1,0 +1,361 @@
+//! `easd settle` and `easd collide`: time integration from the command line, with JSON
+//! summaries, extended-XYZ trajectories (OVITO reads them) and CSV time series.
+
+use super::commands::{parse_vector, read_geometry, CliError};
+use super::{CollideArgs, SettleArgs};
+use crate::dynamics::{
+    advance_observed, inclination_deg, settle, AdvanceOptions, ContactEvent, ContactOutcome,
+    Integrator, OnContact, Scene, SettleOptions, TrimerScene, Twist,
+};
+use crate::geometry::{write_xyz, Configuration};
+use crate::stokesian::{Model, SdOptions};
+use nalgebra::Vector3;
+use serde_json::{json, Value};
+use std::io::{IsTerminal, Write};
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::time::Instant;
+
+/// The comment line of an extended-XYZ frame at time `t`.
+fn frame_comment(t: f64) -> String {
+    format!("Properties=species:S:1:pos:R:3:body:I:1 Time={t}")
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(|e| CliError::Write {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
+}
+
+fn check_every(every: usize) -> Result<(), CliError> {
+    match every {
+        0 => Err(CliError::Usage("--every must be at least 1".into())),
+        _ => Ok(()),
+    }
+}
+
+pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
+    let integrator: Integrator = args.integrator.parse()?;
+    let model: Model = args.model.parse()?;
+    let gravity = parse_vector(&args.gravity, "--gravity")?;
+    check_every(args.every)?;
+    let xyz = read_geometry(&args.file)?;
+    let config = Configuration::new(xyz.positions, &xyz.labels)?;
+    let options = SettleOptions {
+        dt: args.dt,
+        t_end: args.t_end,
+        integrator,
+        gravity,
+        window_time: args.window_time,
+        sd: SdOptions {
+            model,
+            ..SdOptions::default()
+        },
+        step_tolerance: args.tolerance,
+        ..SettleOptions::default()
+    };
+    let start = Instant::now();
+    let summary = settle(&config, &options)?;
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(path) = &args.csv {
+        let mut csv = String::from("t,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz\n");
+        for s in &summary.samples {
+            let q = s.orientation.quaternion();
+            let row = [
+                s.t,
+                s.position.x,
+                s.position.y,
+                s.position.z,
+                q.w,
+                q.i,
+                q.j,
+                q.k,
+            ]
+            .into_iter()
+            .chain(s.velocity.iter().copied())
+            .chain(s.angular_velocity.iter().copied())
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join(",");
+            csv.push_str(&row);
+            csv.push('\n');
+        }
+        write_file(path, &csv)?;
+    }
+    if let Some(path) = &args.trajectory {
+        let c0 = config.body_centres()[0];
+        let labels = config.body_labels().repeat(config.len());
+        let mut text = String::new();
+        for s in summary.samples.iter().step_by(args.every) {
+            let world: Vec<Vector3<f64>> = config
+                .positions()
+                .iter()
+                .map(|p| s.position + s.orientation * (p - c0))
+                .collect();
+            text.push_str(&write_xyz(&world, Some(&labels), &frame_comment(s.t)));
+        }
+        write_file(path, &text)?;
+    }
+    let q = summary.orientation.quaternion();
+    let v = summary.terminal_velocity;
+    let value = json!({
+        "n": config.len(),
+        "model": model.name(),
+        "integrator": integrator.name(),
+        "terminal_velocity": [v.x, v.y, v.z],
+        "terminal_speed": summary.terminal_speed,
+        "orientation": [q.w, q.i, q.j, q.k],
+        "t_stationary": summary.t_stationary,
+        "steps": summary.steps,
+        "wall_s": wall_s,
+    });
+    Ok(if args.json {
+        value.to_string()
+    } else {
+        format!(
+            "{} spheres, model {}, integrator {}, {} steps, {:.3} s\nterminal velocity [{:.6}, {:.6}, {:.6}] u0 (speed {:.6}), stationary at t = {}\norientation [w,x,y,z] = [{:.6}, {:.6}, {:.6}, {:.6}]\n",
+            config.len(),
+            model,
+            integrator,
+            summary.steps,
+            wall_s,
+            v.x,
+            v.y,
+            v.z,
+            summary.terminal_speed,
+            summary
+                .t_stationary
+                .map_or("not reached".to_string(), |t| format!("{t:.1} a/u0")),
+            q.w,
+            q.i,
+            q.j,
+            q.k
+        )
+    })
+}
+
+fn trimer_scene(args: &CollideArgs) -> Result<TrimerScene, CliError> {
+    let d = args.d_min;
+    Ok(match args.scene.as_str() {
+        "collision" => TrimerScene::Collision {
+            dx: args.dx,
+            dz: args.dz,
+            d_min: d.unwrap_or(4.0),
+        },
+        "t" => TrimerScene::T {
+            d_min: d.unwrap_or(1.0),
+        },
+        "l" => TrimerScene::L {
+            d_min: d.unwrap_or(1.0),
+        },
+        "inclined" => TrimerScene::Inclined {
+            phi_deg: args.phi,
+            d_min: d.unwrap_or(8.19),
+        },
+        other => {
+            return Err(CliError::Usage(format!(
+                "unknown scene {other:?}; known scenes: collision, t, l, inclined"
+            )))
+        }
+    })
+}
+
+/// Progress on stderr: one rewritten line, at most every 0.2 s.
+struct Progress {
+    enabled: bool,
+    last: Instant,
+    total: f64,
+}
+
+impl Progress {
+    fn new(requested: bool, total: f64) -> Self {
+        Self {
+            enabled: requested || std::io::stderr().is_terminal(),
+            last: Instant::now(),
+            total,
+        }
+    }
+
+    fn update(&mut self, t: f64, gap: f64) {
+        if self.enabled && self.last.elapsed().as_secs_f64() > 0.2 {
+            self.last = Instant::now();
+            let mut err = std::io::stderr();
+            let _ = write!(
+                err,
+                "\reasd: t = {t:.2} / {:.0}  min gap {gap:.4} a   ",
+                self.total
+            );
+            let _ = err.flush();
+        }
+    }
+
+    fn finish(&self) {
+        if self.enabled {
+            eprintln!();
+        }
+    }
+}
+
+/// Smallest surface gap between spheres of different bodies (infinite for one body).
+fn min_gap(scene: &Scene) -> f64 {
+    let p = scene.world_positions();
+    let body = scene.sphere_body();
+    let mut gap = f64::INFINITY;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            if body[i] != body[j] {
+                gap = gap.min((p[i] - p[j]).norm() - 2.0);
+            }
+        }
+    }
+    gap
+}
+
+fn event_json(e: &ContactEvent) -> Value {
+    json!({
+        "t": e.t,
+        "bodies": e.bodies,
+        "spheres": e.spheres,
+        "gap": e.gap,
+        "outcome": match e.outcome {
+            ContactOutcome::Stopped => "stopped",
+            ContactOutcome::Merged => "merged",
+            ContactOutcome::Bounced => "bounced",
+        },
+    })
+}
+
+pub(super) fn collide_command(args: &CollideArgs) -> Result<String, CliError> {
+    let integrator: Integrator = args.integrator.parse()?;
+    let model: Model = args.model.parse()?;
+    check_every(args.every)?;
+    let trimers = trimer_scene(args)?;
+    let mut scene = trimers.build()?;
+    let options = AdvanceOptions {
+        integrator,
+        dt: args.dt,
+        sd: SdOptions {
+            model,
+            ..SdOptions::default()
+        },
+        contact_distance: args.contact_distance,
+        on_contact: if args.merge {
+            OnContact::Merge {
+                sticking_probability: args.sticking_probability,
+                seed: args.seed,
+            }
+        } else {
+            OnContact::Stop
+        },
+        tolerance: args.tolerance,
+    };
+    let mut trajectory = String::new();
+    let mut csv =
+        String::from("t,body,x,y,z,qw,qx,qy,qz,vx,vy,vz,wx,wy,wz,inclination_deg,min_gap\n");
+    let mut record = |scene: &Scene, twists: &[Twist]| {
+        if args.trajectory.is_some() {
+            let labels: Vec<i64> = scene
+                .sphere_body()
+                .iter()
+                .map(|&b| scene.bodies[b].label)
+                .collect();
+            trajectory.push_str(&write_xyz(
+                &scene.world_positions(),
+                Some(&labels),
+                &frame_comment(scene.time),
+            ));
+        }
+        if args.csv.is_some() {
+            let gap = min_gap(scene);
+            for (body, twist) in scene.bodies.iter().zip(twists) {
+                let q = body.orientation.quaternion();
+                let values = [scene.time, body.label as f64]
+                    .into_iter()
+                    .chain(body.centre.iter().copied())
+                    .chain([q.w, q.i, q.j, q.k])
+                    .chain(twist.v.iter().copied())
+                    .chain(twist.w.iter().copied())
+                    .chain([inclination_deg(body), gap]);
+                let row: Vec<String> = values.map(|v| v.to_string()).collect();
+                csv.push_str(&row.join(","));
+                csv.push('\n');
+            }
+        }
+    };
+    let initial = crate::dynamics::body_velocities(&mut scene, &options.sd)?;
+    record(&scene, &initial);
+    let mut progress = Progress::new(args.progress, args.t_end);
+    let mut passed = false;
+    let mut step = 0usize;
+    let start = Instant::now();
+    let report = advance_observed(&mut scene, args.t_end, &options, |scene, twists| {
+        step += 1;
+        if step % args.every == 0 {
+            record(scene, twists);
+        }
+        progress.update(scene.time, min_gap(scene));
+        // Passed: the upper body's centre 6 a below the lower one's, no contact left.
+        passed =
+            scene.bodies.len() == 2 && scene.bodies[1].centre.y < scene.bodies[0].centre.y - 6.0;
+        if passed {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })?;
+    let wall_s = start.elapsed().as_secs_f64();
+    progress.finish();
+    if let Some(path) = &args.trajectory {
+        write_file(path, &trajectory)?;
+    }
+    if let Some(path) = &args.csv {
+        write_file(path, &csv)?;
+    }
+    let first_contact = report.events.first();
+    let outcome = match (first_contact, passed) {
+        (Some(_), _) => "contact",
+        (None, true) => "pass",
+        (None, false) => "undecided",
+    };
+    let inclination: Vec<f64> = scene.bodies.iter().map(inclination_deg).collect();
+    let value = json!({
+        "scene": args.scene,
+        "dx": args.dx,
+        "dz": args.dz,
+        "model": model.name(),
+        "integrator": integrator.name(),
+        "dt": args.dt,
+        "contact_distance": args.contact_distance,
+        "outcome": outcome,
+        "t_contact": first_contact.map(|e| e.t),
+        "events": report.events.iter().map(event_json).collect::<Vec<_>>(),
+        "merges": report.merges,
+        "t_reached": report.t_reached,
+        "steps": report.steps,
+        "shortened_steps": report.shortened_steps,
+        "rejected_steps": report.rejected_steps,
+        "evaluations": report.evaluations,
+        "min_gap": report.min_gap,
+        "inclination_deg": inclination,
+        "wall_s": wall_s,
+    });
+    Ok(if args.json {
+        value.to_string()
+    } else {
+        format!(
+            "{} scene, dx {} dz {}: {outcome}{} after {} steps (t = {:.4}), min gap {:.3e} a, {:.2} s\n",
+            args.scene,
+            args.dx,
+            args.dz,
+            first_contact.map_or(String::new(), |e| format!(
+                " at t = {:.6} between spheres {:?}",
+                e.t, e.spheres
+            )),
+            report.steps,
+            scene.time,
+            report.min_gap,
+            wall_s
+        )
+    })
+}

@@ -1,51 +1,221 @@
-//! Example host. Until the co-simulation service exists it calls the engine in-process:
-//! for each XYZ file given, the settling velocity of its rigid bodies under a unit force
-//! per sphere along -y (engine units: one isolated sphere settles at speed 1).
+//! `host-example`: a small aggregation host that drives the eASD service over iceoryx2
+//! shared memory. It starts the service itself as a child process with a unique name, or
+//! connects to `--service NAME`. If the service dies the host says so and exits non-zero.
 //!
-//! Usage: `host-example FILE.xyz [FILE.xyz ...]`
+//! - `aggregate` (the main job): aggregation by differential settling, see
+//!   [`aggregate`]; writes CSV, an extended XYZ trajectory and a PNG chart.
+//! - `settle FILE`: terminal velocity and settled orientation of an aggregate (XYZ file).
+//! - `collide`: two linear trimers (thesis 8.2.2) advanced until contact or `--t-end`.
 
-use easd::geometry::{parse_xyz, Configuration};
-use easd::stokesian::{SdOptions, StokesianSystem};
+mod aggregate;
+mod scene;
+mod service;
+
+use clap::{Parser, Subcommand};
+use easd_protocol::{EntryKind, OnContact, RequestHeader, RequestKind, WireEntry};
+use scene::{HostScene, Sphere};
+use serde_json::json;
+use service::Service;
+use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::{Duration, Instant};
 
-fn settle(path: &str) -> Result<String, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
-    let xyz = parse_xyz(&text).map_err(|e| format!("{path}: {e}"))?;
-    let config = Configuration::new(xyz.positions, &xyz.labels).map_err(|e| e.to_string())?;
-    let system = StokesianSystem::new(&config, &SdOptions::default()).map_err(|e| e.to_string())?;
-    let mut external = vec![0.0; 6 * config.n_bodies()];
-    for &b in config.body_of() {
-        external[6 * b + 1] -= 1.0;
-    }
-    let xi = system
-        .body_velocities(&external)
+/// Example host of the eASD co-simulation service.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Cli {
+    /// Connect to this running service instead of starting one.
+    #[arg(long, global = true)]
+    service: Option<String>,
+    /// Deadline of each request, s.
+    #[arg(long, global = true, default_value_t = 120.0)]
+    timeout: f64,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Aggregation by differential settling (the main job).
+    Aggregate(aggregate::AggregateArgs),
+    /// Terminal velocity and settled orientation of one aggregate.
+    Settle {
+        /// XYZ file in units of the sphere radius.
+        file: PathBuf,
+    },
+    /// A vertical trimer above a horizontal one, offset by --dx, --dz (radii).
+    Collide {
+        /// Offset across the lower trimer, radii.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        dx: f64,
+        /// Offset along the lower trimer, radii.
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        dz: f64,
+        /// Largest simulated time, a/u0.
+        #[arg(long, default_value_t = 100.0)]
+        t_end: f64,
+    },
+    /// Run the service in this process (what the host starts as its child).
+    #[command(hide = true)]
+    Serve {
+        /// Service name.
+        #[arg(long)]
+        service: String,
+    },
+}
+
+/// Scales of the settle and collide scenes: 1 micron spheres in water, unit force per
+/// sphere of `6 pi eta a^2 / s` so that one sphere settles at one radius per second.
+const RADIUS: f64 = 1e-6;
+const VISCOSITY: f64 = 1e-3;
+
+fn unit_force() -> f64 {
+    6.0 * std::f64::consts::PI * VISCOSITY * RADIUS * RADIUS
+}
+
+fn settle(file: &PathBuf, service: &mut Service) -> Result<serde_json::Value, String> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+    let xyz = easd::geometry::parse_xyz(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    let scene = HostScene {
+        spheres: xyz
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Sphere {
+                id: i as u64,
+                body: 0,
+                position: (p * RADIUS).into(),
+            })
+            .collect(),
+        bodies: vec![(0, [1.0, 0.0, 0.0, 0.0])],
+        force: [0.0, -unit_force(), 0.0],
+    };
+    let header = RequestHeader::new(RequestKind::Characterise, RADIUS, VISCOSITY);
+    let (reply, entries) = service
+        .call(header, &scene.entries())
+        .map_err(|e| e.to_string())?
+        .map_err(|r| r.to_string())?;
+    let body = entries
+        .iter()
+        .find(|e| e.kind == EntryKind::Body as u32)
+        .ok_or("no body in the answer")?;
+    let v = body.velocity.map(|c| c / RADIUS);
+    Ok(json!({
+        "terminal_velocity": v,
+        "terminal_speed": (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt(),
+        "orientation": body.orientation,
+        "t_stationary": reply.time_reached,
+        "steps": reply.steps,
+    }))
+}
+
+fn collide(
+    dx: f64,
+    dz: f64,
+    t_end: f64,
+    service: &mut Service,
+) -> Result<serde_json::Value, String> {
+    let dynamic = easd::dynamics::TrimerScene::Collision { dx, dz, d_min: 4.0 }
+        .build()
         .map_err(|e| e.to_string())?;
-    let mut lines = Vec::new();
-    for (b, label) in config.body_labels().iter().enumerate() {
-        let v = &xi[6 * b..6 * b + 3];
-        let w = &xi[6 * b + 3..6 * b + 6];
-        lines.push(format!(
-            "{path} body {label}: V = [{:.6}, {:.6}, {:.6}] u0, W = [{:.6}, {:.6}, {:.6}] u0/a",
-            v[0], v[1], v[2], w[0], w[1], w[2]
-        ));
+    let mut scene = HostScene {
+        spheres: Vec::new(),
+        bodies: Vec::new(),
+        force: [0.0, -unit_force(), 0.0],
+    };
+    for (b, body) in dynamic.bodies.iter().enumerate() {
+        let q = body.orientation;
+        scene.bodies.push((b as u64, [q.w, q.i, q.j, q.k]));
+        for p in body.world_positions() {
+            scene.spheres.push(Sphere {
+                id: scene.spheres.len() as u64,
+                body: b as u64,
+                position: (p * RADIUS).into(),
+            });
+        }
     }
-    Ok(lines.join("\n"))
+    let mut header = RequestHeader::new(RequestKind::Advance, RADIUS, VISCOSITY);
+    header.duration = t_end;
+    header.dt = 0.05;
+    header.on_contact = OnContact::Stop as u32;
+    let (reply, entries) = service
+        .call(header, &scene.entries())
+        .map_err(|e| e.to_string())?
+        .map_err(|r| r.to_string())?;
+    let contact = reply.contacts().first().copied();
+    let lower: Vec<&WireEntry> = entries
+        .iter()
+        .filter(|e| e.kind == EntryKind::Body as u32)
+        .collect();
+    Ok(json!({
+        "dx": dx,
+        "dz": dz,
+        "contact": contact.is_some(),
+        "t_contact": contact.map(|c| c.time),
+        "t_reached": reply.time_reached,
+        "steps": reply.steps,
+        "body_centres": lower.iter().map(|e| e.position.map(|c| c / RADIUS)).collect::<Vec<_>>(),
+    }))
+}
+
+fn run(cli: &Cli) -> Result<String, String> {
+    if let Command::Serve { service } = &cli.command {
+        iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+        easd::service::serve(service).map_err(|e| e.to_string())?;
+        return Ok(String::new());
+    }
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
+    if !(cli.timeout.is_finite() && cli.timeout > 0.0) {
+        return Err("--timeout must be a positive number of seconds".into());
+    }
+    let timeout = Duration::from_secs_f64(cli.timeout);
+    let mut service = match &cli.service {
+        Some(name) => Service::connect(name, timeout)?,
+        None => Service::start(timeout)?,
+    };
+    let start = Instant::now();
+    let value = match &cli.command {
+        Command::Aggregate(args) => {
+            let s = aggregate::run(args, &mut service)?;
+            let outputs = [
+                "aggregation.csv",
+                "sizes.csv",
+                "trajectory.xyz",
+                "aggregation.png",
+            ]
+            .map(|f| args.out.join(f).display().to_string());
+            json!({
+                "aggregates_initial": s.initial,
+                "aggregates_final": s.fin,
+                "spheres_initial": s.spheres.0,
+                "spheres_final": s.spheres.1,
+                "merges": s.merges,
+                "time_s": s.time,
+                "steps": s.steps,
+                "wall_s": start.elapsed().as_secs_f64(),
+                "outputs": outputs,
+            })
+        }
+        Command::Settle { file } => settle(file, &mut service)?,
+        Command::Collide { dx, dz, t_end } => collide(*dx, *dz, *t_end, &mut service)?,
+        Command::Serve { .. } => unreachable!("handled above"),
+    };
+    Ok(serde_json::to_string_pretty(&value).unwrap_or_default())
 }
 
 fn main() -> ExitCode {
-    let files: Vec<String> = std::env::args().skip(1).collect();
-    if files.is_empty() {
-        eprintln!("usage: host-example FILE.xyz [FILE.xyz ...]");
-        return ExitCode::FAILURE;
-    }
-    for file in &files {
-        match settle(file) {
-            Ok(text) => println!("{text}"),
-            Err(e) => {
-                eprintln!("host-example: error: {e}");
-                return ExitCode::FAILURE;
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(text) => {
+            if !text.is_empty() {
+                println!("{text}");
             }
+            ExitCode::SUCCESS
+        }
+        Err(error) => {
+            eprintln!("host-example: error: {error}");
+            ExitCode::FAILURE
         }
     }
-    ExitCode::SUCCESS
 }

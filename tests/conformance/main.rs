@@ -3,4 +3,5 @@
 //! implementation with `EASD_SERVICE=NAME cargo test -p easd-tests --test conformance`.
 
 mod harness;
+mod refusals;
 mod requests;

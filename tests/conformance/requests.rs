@@ -3,7 +3,7 @@
 use crate::harness::{header, Harness, RADIUS, VISCOSITY};
 use easd_protocol::{EntryKind, RequestKind, Status, WireEntry};
 
-fn sphere(id: u64, body: u64, x: [f64; 3], force: [f64; 3]) -> WireEntry {
+pub fn sphere(id: u64, body: u64, x: [f64; 3], force: [f64; 3]) -> WireEntry {
     WireEntry {
         kind: EntryKind::Sphere as u32,
         id,
@@ -14,7 +14,7 @@ fn sphere(id: u64, body: u64, x: [f64; 3], force: [f64; 3]) -> WireEntry {
     }
 }
 
-fn body(id: u64) -> WireEntry {
+pub fn body(id: u64) -> WireEntry {
     WireEntry {
         kind: EntryKind::Body as u32,
         id,
@@ -45,4 +45,181 @@ fn one_sphere_obeys_stokes_law() {
     let u = out[0].velocity[1];
     let stokes = -f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
     assert!((u / stokes - 1.0).abs() < 1e-12, "{u} vs {stokes}");
+}
+
+/// A touching doublet along x (one rigid body), unit-ish force per sphere along -y.
+pub fn doublet() -> Vec<WireEntry> {
+    vec![
+        sphere(10, 0, [-1.0, 0.0, 0.0], [0.0, -1e-12, 0.0]),
+        sphere(11, 0, [1.0, 0.0, 0.0], [0.0, -1e-12, 0.0]),
+        body(0),
+    ]
+}
+
+fn relative(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / scale
+}
+
+/// Two separated doublets as two bodies (4 spheres), with some torque-inducing offsets.
+fn two_bodies() -> Vec<WireEntry> {
+    let f = [0.0, -1e-12, 0.0];
+    vec![
+        sphere(1, 5, [0.0, 0.0, 0.0], f),
+        sphere(2, 5, [2.0, 0.0, 0.0], f),
+        sphere(3, 8, [0.5, 3.0, 0.4], f),
+        sphere(4, 8, [0.5, 3.0, 2.4], f),
+        body(5),
+        body(8),
+    ]
+}
+
+#[test]
+fn mobility_equals_the_in_process_engine() {
+    // Through shared memory and in process the arithmetic is the same: equal to 1e-12
+    // relative (the bound); and the body velocities equal a direct engine solve in
+    // engine units (lengths / a, forces / (6 pi eta a^2 / s)) to 1e-12.
+    let mut h = Harness::start();
+    let entries = two_bodies();
+    let request = header(RequestKind::Mobility);
+    let (reply, remote) = h.call(request, &entries);
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    let mut local = Vec::new();
+    let local_reply = easd::service::Engine::new().handle(&request, &entries, &mut local);
+    assert_eq!(local_reply.header.status, Status::Ok as u32);
+    let scale = remote
+        .iter()
+        .flat_map(|e| e.velocity)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for (r, l) in remote.iter().zip(&local) {
+        for k in 0..3 {
+            assert!(relative(r.velocity[k], l.velocity[k], scale) < 1e-12);
+        }
+    }
+    let positions: Vec<_> = entries[..4]
+        .iter()
+        .map(|e| nalgebra::Vector3::from(e.position) / RADIUS)
+        .collect();
+    let config = easd::geometry::Configuration::new(positions, &[0, 0, 1, 1]).unwrap();
+    let system = easd::stokesian::StokesianSystem::new(&config, &Default::default()).unwrap();
+    let unit = 6.0 * std::f64::consts::PI * VISCOSITY * RADIUS * RADIUS;
+    let (fu, arm) = (-1e-12 / unit, 1.0);
+    // Body 0: spheres at x = 0, 2 (centroid x = 1): torque of the two forces cancels.
+    let external = [
+        0.0,
+        2.0 * fu,
+        0.0,
+        0.0,
+        0.0,
+        0.0 * arm,
+        0.0,
+        2.0 * fu,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    ];
+    let xi = system.body_velocities(&external).unwrap();
+    let bodies: Vec<_> = remote
+        .iter()
+        .filter(|e| e.kind == EntryKind::Body as u32)
+        .collect();
+    for (b, entry) in bodies.iter().enumerate() {
+        for k in 0..3 {
+            assert!(relative(entry.velocity[k] / RADIUS, xi[6 * b + k], scale / RADIUS) < 1e-12);
+            assert!((entry.angular_velocity[k] - xi[6 * b + 3 + k]).abs() < 1e-12 * scale / RADIUS);
+        }
+    }
+}
+
+#[test]
+fn resistance_inverts_mobility() {
+    // The forces of the mobility answer's body velocities balance the external loads:
+    // hydrodynamic force = -external force per body, to 1e-9 relative (two dense solves).
+    let mut h = Harness::start();
+    let entries = two_bodies();
+    let (_, moving) = h.call(header(RequestKind::Mobility), &entries);
+    let mut request = entries.clone();
+    for (r, m) in request.iter_mut().zip(&moving) {
+        if r.kind == EntryKind::Body as u32 {
+            r.velocity = m.velocity;
+            r.angular_velocity = m.angular_velocity;
+        }
+        r.force = [0.0; 3];
+    }
+    let (reply, loads) = h.call(header(RequestKind::Resistance), &request);
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    for body in loads.iter().filter(|e| e.kind == EntryKind::Body as u32) {
+        assert!(
+            (body.force[1] - 2e-12).abs() < 1e-9 * 2e-12,
+            "{:?}",
+            body.force
+        );
+        assert!(body.force[0].abs() < 1e-9 * 2e-12 && body.force[2].abs() < 1e-9 * 2e-12);
+    }
+}
+
+#[test]
+fn validate_echoes_the_scene_and_characterise_settles_one_sphere_at_stokes_speed() {
+    let mut h = Harness::start();
+    let entries = doublet();
+    let (reply, echo) = h.call(header(RequestKind::Validate), &entries);
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    for (e, r) in echo.iter().zip(&entries).take(2) {
+        assert_eq!(e.position, r.position);
+        assert_eq!(e.id, r.id);
+    }
+    let f = 1e-12;
+    let one = [sphere(1, 1, [0.0; 3], [0.0, -f, 0.0]), body(1)];
+    let (reply, settled) = h.call(header(RequestKind::Characterise), &one);
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    let stokes = f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
+    assert!(
+        (settled[1].velocity[1] / -stokes - 1.0).abs() < 1e-12,
+        "{:?}",
+        settled[1].velocity
+    );
+}
+
+#[test]
+fn advance_moves_a_lone_sphere_by_stokes_law_and_merges_on_contact() {
+    let mut h = Harness::start();
+    let f = 1e-12;
+    let stokes = f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
+    let mut request = header(RequestKind::Advance);
+    request.duration = 2.0;
+    let (reply, out) = h.call(request, &[sphere(1, 1, [0.0; 3], [0.0, -f, 0.0]), body(1)]);
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    assert!(
+        (out[0].position[1] / (-stokes * 2.0) - 1.0).abs() < 1e-10,
+        "{:?}",
+        out[0].position
+    );
+
+    // A doublet above a single sphere falls faster and lands on it: one contact, merged,
+    // three spheres in one body, and the merged body keeps the smaller id.
+    let g = [0.0, -f, 0.0];
+    let scene = [
+        sphere(1, 3, [0.0, 0.0, 0.0], g),
+        sphere(2, 7, [0.0, 4.0, 0.0], g),
+        sphere(3, 7, [0.0, 6.0, 0.0], g),
+        body(3),
+        body(7),
+    ];
+    let mut request = header(RequestKind::Advance);
+    request.duration = 200.0 * RADIUS / stokes;
+    request.on_contact = easd_protocol::OnContact::Merge as u32;
+    let (reply, out) = h.call(request, &scene);
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    assert_eq!(reply.n_events, 1);
+    assert_eq!(reply.contacts()[0].merged, 1);
+    let spheres: Vec<_> = out
+        .iter()
+        .filter(|e| e.kind == EntryKind::Sphere as u32)
+        .collect();
+    let bodies: Vec<_> = out
+        .iter()
+        .filter(|e| e.kind == EntryKind::Body as u32)
+        .collect();
+    assert_eq!((spheres.len(), bodies.len()), (3, 1));
+    assert!(spheres.iter().all(|s| s.body == 3) && bodies[0].id == 3);
 }

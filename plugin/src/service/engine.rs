@@ -8,6 +8,7 @@
 //! Response entries: every sphere in request order, then every body in request order
 //! (after an advance with merges, only the surviving bodies).
 
+use super::advance::advance_scene;
 use super::body_cache::BodyCache;
 use super::scene_loads::{body_loads, map_geometry_error, model_for, sd_error};
 use crate::dynamics::{settle, SettleOptions};
@@ -104,7 +105,7 @@ impl Engine {
             RequestKind::Hello => {
                 header.max_spheres = MAX_SPHERES as u32;
                 header.set_message(&format!(
-                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free",
+                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance advance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free",
                     env!("CARGO_PKG_VERSION")
                 ));
                 return Ok(false);
@@ -184,12 +185,7 @@ impl Engine {
             RequestKind::Characterise => {
                 characterise(&scene, &config, model, entries, out, header)?
             }
-            RequestKind::Advance => {
-                return Err(ProtocolError::new(
-                    ErrorCode::Unsupported,
-                    "advance is not available in this version; integrate with mobility requests",
-                ))
-            }
+            RequestKind::Advance => advance_scene(&scene, &config, entries, out, header)?,
             RequestKind::Hello | RequestKind::Shutdown => unreachable!("answered above"),
         }
         Ok(false)

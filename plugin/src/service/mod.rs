@@ -1,6 +1,7 @@
 //! The co-simulation service: [`Engine`] answers protocol requests with the engine
 //! (pure, no transport), [`serve`] carries them over iceoryx2 shared memory.
 
+mod advance;
 mod body_cache;
 mod engine;
 mod scene_loads;

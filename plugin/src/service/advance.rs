@@ -1,0 +1,206 @@
+//! The advance request: the engine's [`crate::dynamics::advance`] on the host's scene.
+//!
+//! External loads: one force shared by every sphere (gravity, as in the thesis) and an
+//! external torque per body; other loads are refused with `Unsupported`. Time is in
+//! seconds (the engine's time unit, [`easd_protocol::units`]); `dt = 0` picks a step in
+//! which a lone sphere moves 0.05 radii. Failures keep the service's promise: an unstable
+//! or overlapping step is a `Discard` (retry with a smaller `dt`), never a state.
+
+use super::scene_loads::{map_geometry_error, model_for, sd_error};
+use crate::dynamics::{
+    advance, body_velocities, AdvanceOptions, ContactOutcome, DynamicsError, Integrator,
+    OnContact as EngineOnContact, Scene as DynamicScene,
+};
+use crate::stokesian::SdOptions;
+use easd_protocol::units::Scales;
+use easd_protocol::{
+    EntryKind, ErrorCode, IntegratorCode, OnContact, ProtocolError, ResponseHeader, Scene, Status,
+    WireContact, WireEntry,
+};
+use nalgebra::Vector3;
+
+/// Displacement of a lone sphere in one default step, radii.
+const DEFAULT_STEP_DISPLACEMENT: f64 = 0.05;
+
+/// Advances the scene and writes the new state (spheres with their new body ids, then the
+/// surviving bodies) with the velocities of the new state.
+pub(super) fn advance_scene(
+    scene: &Scene,
+    config: &crate::geometry::Configuration,
+    request: &[WireEntry],
+    out: &mut Vec<WireEntry>,
+    header: &mut ResponseHeader,
+) -> Result<(), ProtocolError> {
+    let unsupported = |what: &str| ProtocolError::new(ErrorCode::Unsupported, what.to_owned());
+    let force = scene.sphere_force[0];
+    if scene.sphere_force.iter().any(|f| *f != force)
+        || scene.sphere_torque.iter().any(|t| *t != [0.0; 3])
+        || scene.body_force.iter().any(|f| *f != [0.0; 3])
+    {
+        return Err(unsupported(
+            "advance needs the same external force on every sphere (gravity), no sphere torques and no body forces",
+        ));
+    }
+    let force = Vector3::from(force);
+    if scene.step.duration <= 0.0 {
+        return Err(ProtocolError::new(
+            ErrorCode::BadHeader,
+            "advance needs duration > 0",
+        ));
+    }
+    let sd = SdOptions {
+        model: model_for(scene.model),
+        ..SdOptions::default()
+    };
+    let speed = force.norm().max(f64::MIN_POSITIVE);
+    let options = AdvanceOptions {
+        integrator: match scene.step.integrator {
+            IntegratorCode::Default | IntegratorCode::Rk4 => Integrator::Rk4,
+            IntegratorCode::Euler => Integrator::Euler,
+            IntegratorCode::Ab2 => Integrator::Ab2,
+            IntegratorCode::Ab4 => Integrator::Ab4,
+            IntegratorCode::Adaptive => Integrator::Bs32,
+        },
+        dt: if scene.step.dt > 0.0 {
+            scene.step.dt
+        } else {
+            (DEFAULT_STEP_DISPLACEMENT / speed).min(scene.step.duration)
+        },
+        sd,
+        contact_distance: scene.step.contact_distance,
+        on_contact: match scene.step.on_contact {
+            OnContact::Stop => EngineOnContact::Stop,
+            OnContact::Merge => EngineOnContact::Merge {
+                sticking_probability: scene.step.sticking_probability,
+                seed: scene.step.seed,
+            },
+        },
+        ..AdvanceOptions::default()
+    };
+    let centres: Vec<[f64; 3]> = config.body_centres().iter().map(|c| (*c).into()).collect();
+    let mut dynamic = DynamicScene::from_arrays(
+        &centres,
+        &scene.orientation,
+        &scene.sphere_body,
+        &scene.positions,
+    )
+    .map_err(|e| dynamics_error(e, scene))?;
+    dynamic.force_per_sphere = force;
+    for (body, torque) in dynamic.bodies.iter_mut().zip(&scene.body_torque) {
+        body.torque = Vector3::from(*torque);
+    }
+    let outcome = advance(&mut dynamic, scene.step.duration, &options);
+    let report = match outcome {
+        Ok(report) => report,
+        Err(
+            error @ (DynamicsError::NotFinite { .. }
+            | DynamicsError::Overlap { .. }
+            | DynamicsError::StepUnderflow { .. }),
+        ) => {
+            header.status = Status::Discard as u32;
+            header.code = ErrorCode::StepRejected as u32;
+            header.set_message(&format!(
+                "{error}; the entries hold the last accepted state"
+            ));
+            header.time_reached = dynamic.time;
+            write_state(scene, &mut dynamic, &sd, request, out, false)?;
+            return Ok(());
+        }
+        Err(error) => return Err(dynamics_error(error, scene)),
+    };
+    header.time_reached = report.t_reached;
+    header.steps = report.steps as u64;
+    let a = scene.scales.radius;
+    for event in &report.events {
+        let body_id = |label: i64| {
+            scene
+                .body_ids
+                .get(label as usize)
+                .copied()
+                .unwrap_or(u64::MAX)
+        };
+        header.push_contact(WireContact {
+            time: event.t,
+            sphere_a: scene.sphere_ids[event.spheres[0]],
+            sphere_b: scene.sphere_ids[event.spheres[1]],
+            body_a: body_id(event.bodies[0]),
+            body_b: body_id(event.bodies[1]),
+            gap: event.gap * a,
+            merged: u32::from(event.outcome == ContactOutcome::Merged),
+            reserved: 0,
+        });
+    }
+    write_state(scene, &mut dynamic, &sd, request, out, true)
+}
+
+/// Writes spheres (new positions and body ids) and surviving bodies. A merged body keeps
+/// the smaller label, i.e. the earlier body entry, and that entry's host id.
+fn write_state(
+    scene: &Scene,
+    dynamic: &mut DynamicScene,
+    sd: &SdOptions,
+    request: &[WireEntry],
+    out: &mut Vec<WireEntry>,
+    with_velocities: bool,
+) -> Result<(), ProtocolError> {
+    let scales: Scales = scene.scales;
+    let a = scales.radius;
+    let twists = if with_velocities {
+        Some(body_velocities(dynamic, sd).map_err(|e| dynamics_error(e, scene))?)
+    } else {
+        None
+    };
+    let sphere_entries: Vec<&WireEntry> = request
+        .iter()
+        .filter(|e| e.kind == EntryKind::Sphere as u32)
+        .collect();
+    let body_entries: Vec<&WireEntry> = request
+        .iter()
+        .filter(|e| e.kind == EntryKind::Body as u32)
+        .collect();
+    let mut spheres = vec![WireEntry::default(); sphere_entries.len()];
+    let mut bodies = Vec::with_capacity(dynamic.bodies.len());
+    for (b, body) in dynamic.bodies.iter().enumerate() {
+        let (v, w) = twists
+            .as_ref()
+            .map_or((Vector3::zeros(), Vector3::zeros()), |t| (t[b].v, t[b].w));
+        let label = body.label as usize;
+        for (offset, &sphere) in body.offsets.iter().zip(&body.sphere_ids) {
+            let arm = body.orientation * offset;
+            spheres[sphere] = WireEntry {
+                body: scene.body_ids[label],
+                position: ((body.centre + arm) * a).into(),
+                velocity: ((v + w.cross(&arm)) * a).into(),
+                angular_velocity: w.into(),
+                force: [0.0; 3],
+                torque: [0.0; 3],
+                ..*sphere_entries[sphere]
+            };
+        }
+        let q = body.orientation;
+        bodies.push(WireEntry {
+            position: (body.centre * a).into(),
+            orientation: [q.w, q.i, q.j, q.k],
+            velocity: (v * a).into(),
+            angular_velocity: w.into(),
+            force: [0.0; 3],
+            torque: [0.0; 3],
+            ..*body_entries[label]
+        });
+    }
+    out.extend(spheres);
+    out.extend(bodies);
+    Ok(())
+}
+
+/// A dynamics failure that is not a step rejection, as a protocol error.
+fn dynamics_error(error: DynamicsError, scene: &Scene) -> ProtocolError {
+    match error {
+        DynamicsError::Geometry(e) => map_geometry_error(&e, scene),
+        DynamicsError::Sd(e) => sd_error(e),
+        DynamicsError::Input(m) | DynamicsError::Options(m) => {
+            ProtocolError::new(ErrorCode::BadHeader, m)
+        }
+        other => ProtocolError::new(ErrorCode::StepRejected, other.to_string()),
+    }
+}

@@ -1,9 +1,9 @@
 //! The service a host talks to: a child process it starts itself (the default) or a
 //! running `easd serve --service NAME`.
 //!
-//! The child is the `easd` binary next to this executable (or `$EASD_BIN`) when there is
-//! one, otherwise this executable's own `serve` subcommand, which runs the same service
-//! code. It gets a unique name, is asked to shut down when the host ends, and is killed
+//! The child is this executable's own `serve` subcommand, which runs the service code of
+//! `easd serve` (the same library, built with this host), or `$EASD_BIN serve` when that
+//! names an `easd` binary. It gets a unique name, is asked to shut down when the host ends, and is killed
 //! if it does not stop within two seconds.
 
 use easd_protocol::{
@@ -43,10 +43,6 @@ fn service_binary() -> Result<(PathBuf, Vec<String>), String> {
         return Ok((PathBuf::from(path), vec!["serve".into()]));
     }
     let me = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
-    let sibling = me.with_file_name("easd");
-    if sibling.is_file() {
-        return Ok((sibling, vec!["serve".into()]));
-    }
     Ok((me, vec!["serve".into()]))
 }
 

@@ -95,3 +95,47 @@ impl Checkpoint {
         Ok(checkpoint)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn checkpoint() -> Checkpoint {
+        Checkpoint {
+            magic: CHECKPOINT_MAGIC.into(),
+            version: crate::PROTOCOL_VERSION,
+            radius: 1e-6,
+            viscosity: 1e-3,
+            time: 12.5,
+            spheres: vec![CheckpointSphere {
+                id: 4,
+                body: 9,
+                position: [1e-6, -2e-6, 0.1],
+            }],
+            bodies: vec![CheckpointBody {
+                id: 9,
+                orientation: [0.5, 0.5, -0.5, 0.5],
+            }],
+        }
+    }
+
+    #[test]
+    fn checkpoints_round_trip_bit_for_bit_and_refuse_other_versions() {
+        let c = checkpoint();
+        let bytes = c.encode().unwrap();
+        assert_eq!(Checkpoint::decode(&bytes).unwrap(), c);
+        let mut other = c.clone();
+        other.version += 1;
+        assert!(matches!(
+            Checkpoint::decode(&other.encode().unwrap()),
+            Err(CodecError::Mismatch { .. })
+        ));
+        assert!(Checkpoint::decode(&bytes[..bytes.len() - 1]).is_err());
+        let mut longer = bytes.clone();
+        longer.push(0);
+        assert!(matches!(
+            Checkpoint::decode(&longer),
+            Err(CodecError::Trailing(1))
+        ));
+    }
+}

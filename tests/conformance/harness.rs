@@ -15,6 +15,8 @@ pub const VISCOSITY: f64 = 1e-3;
 /// A connected client and, for the built-in service, its thread.
 pub struct Harness {
     pub client: Client,
+    /// The eASD service name.
+    pub name: String,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -38,7 +40,11 @@ impl Harness {
             }
         };
         let client = Client::connect(&name, Duration::from_secs(30)).expect("connects");
-        Self { client, thread }
+        Self {
+            client,
+            name,
+            thread,
+        }
     }
 
     /// Sends a request and returns copies of the answer.

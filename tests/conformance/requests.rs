@@ -102,15 +102,15 @@ fn mobility_equals_the_in_process_engine() {
     let config = easd::geometry::Configuration::new(positions, &[0, 0, 1, 1]).unwrap();
     let system = easd::stokesian::StokesianSystem::new(&config, &Default::default()).unwrap();
     let unit = 6.0 * std::f64::consts::PI * VISCOSITY * RADIUS * RADIUS;
-    let (fu, arm) = (-1e-12 / unit, 1.0);
-    // Body 0: spheres at x = 0, 2 (centroid x = 1): torque of the two forces cancels.
+    let fu = -1e-12 / unit;
+    // Each body's two forces are equal and their arms opposite: no torque about the centroid.
     let external = [
         0.0,
         2.0 * fu,
         0.0,
         0.0,
         0.0,
-        0.0 * arm,
+        0.0,
         0.0,
         2.0 * fu,
         0.0,
@@ -222,4 +222,35 @@ fn advance_moves_a_lone_sphere_by_stokes_law_and_merges_on_contact() {
         .collect();
     assert_eq!((spheres.len(), bodies.len()), (3, 1));
     assert!(spheres.iter().all(|s| s.body == 3) && bodies[0].id == 3);
+}
+
+#[test]
+fn several_hosts_are_served_at_once() {
+    // Four hosts on their own threads send interleaved requests; each gets its own answer
+    // (request ids and results match its request).
+    let h = Harness::start();
+    let threads: Vec<_> = (0..4u64)
+        .map(|k| {
+            let name = h.name.clone();
+            std::thread::spawn(move || {
+                let mut client =
+                    easd_protocol::Client::connect(&name, std::time::Duration::from_secs(30))
+                        .unwrap();
+                for round in 0..10u64 {
+                    let f = 1e-12 * (k + 1) as f64;
+                    let entries = [sphere(round, 1, [0.0; 3], [0.0, -f, 0.0]), body(1)];
+                    let (reply, out) = client
+                        .call_copied(header(RequestKind::Mobility), &entries, &mut || true)
+                        .unwrap();
+                    assert_eq!(reply.status, Status::Ok as u32);
+                    let stokes = f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
+                    assert!((out[0].velocity[1] / -stokes - 1.0).abs() < 1e-12);
+                    assert_eq!(out[0].id, round);
+                }
+            })
+        })
+        .collect();
+    for t in threads {
+        t.join().expect("host thread");
+    }
 }

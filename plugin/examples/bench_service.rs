@@ -48,7 +48,10 @@ fn scene(n: usize) -> Vec<WireEntry> {
 }
 
 fn main() {
-    let repeats: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(20);
+    let repeats: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let name = format!("bench-{}", std::process::id());
     let serve_name = name.clone();
@@ -63,7 +66,12 @@ fn main() {
         (10, RequestKind::Mobility, ModelCode::SdFts, repeats),
         (1_000, RequestKind::Validate, ModelCode::Auto, repeats),
         (1_000, RequestKind::Mobility, ModelCode::RpyFt, 1),
-        (100_000, RequestKind::Validate, ModelCode::Auto, repeats.min(5)),
+        (
+            100_000,
+            RequestKind::Validate,
+            ModelCode::Auto,
+            repeats.min(5),
+        ),
     ];
     for (n, kind, model, k) in cases {
         let entries = scene(n);
@@ -71,16 +79,30 @@ fn main() {
         header.model = model as u32;
         let reply = engine.handle(&header, &entries, &mut out);
         assert_eq!(reply.header.status, 0, "{}", reply.header.message_text());
-        let local = best_of(k, || engine.handle(&header, &entries, &mut out).header.status);
+        let local = best_of(k, || {
+            engine.handle(&header, &entries, &mut out).header.status
+        });
         // Warm-up: the first request of a size grows the shared-memory segments.
         client
-            .call(header, entries.len(), |i| entries[i], &mut || true, |h, _| h.status)
+            .call(
+                header,
+                entries.len(),
+                |i| entries[i],
+                &mut || true,
+                |h, _| h.status,
+            )
             .expect("answered");
         let mut transport = Vec::new();
         let remote = best_of(k, || {
             let start = Instant::now();
             let handled = client
-                .call(header, entries.len(), |i| entries[i], &mut || true, |h, _| h.wall_ns)
+                .call(
+                    header,
+                    entries.len(),
+                    |i| entries[i],
+                    &mut || true,
+                    |h, _| h.wall_ns,
+                )
                 .expect("answered");
             transport.push(start.elapsed().as_secs_f64() - handled as f64 * 1e-9);
         });
@@ -97,5 +119,8 @@ fn main() {
     }
     let header = RequestHeader::new(RequestKind::Shutdown, RADIUS, 1e-3);
     let _ = client.call_copied(header, &[], &mut || true);
-    service.join().expect("service thread").expect("service ran");
+    service
+        .join()
+        .expect("service thread")
+        .expect("service ran");
 }

@@ -17,6 +17,7 @@ pub mod generate;
 pub mod geometry;
 pub mod lubrication;
 pub mod mobility;
+pub mod periodic;
 pub mod random;
 pub mod render;
 pub mod rigid;

@@ -1,0 +1,84 @@
+//! Periodic boundaries: the Rotne-Prager-Yamakawa grand mobility of spheres in an
+//! orthorhombic periodic cell by Ewald summation (Hasimoto 1959; Beenakker 1986, J. Chem.
+//! Phys. 85:1581), force/torque truncation, with error-controlled parameters.
+//!
+//! - [`PeriodicCell`]: the cell, minimum images, overlap and body-unwrapping checks.
+//! - [`kernels`]: the split real- and wave-space blocks (derivation in its documentation).
+//! - [`parameters`]: `xi`, `r_c`, `k_c` for a tolerance, with the error estimate.
+//! - [`EwaldSum`]: the dense periodic mobility.
+//!
+//! Conventions are those of [`crate::mobility`] (units `a = 1`, `6 pi eta = 1`, `V = M F`
+//! with `V = (U, Omega)` relative to the ambient flow and `F = (-F_hydro, -T_hydro)`). The
+//! `k = 0` Fourier mode is left out: velocities are relative to the cell-averaged velocity
+//! of the suspension, which is zero (the frame of Hasimoto 1959 and Zick & Homsy 1982;
+//! a net force on the cell is balanced by a uniform pressure gradient). See
+//! `docs/periodic.md`.
+
+mod cell;
+mod dense;
+pub mod kernels;
+pub mod parameters;
+mod suspension;
+
+#[cfg(test)]
+mod tests;
+
+pub use cell::PeriodicCell;
+pub use dense::{EwaldInfo, EwaldSum};
+pub use parameters::{choose_parameters, default_xi, EwaldParameters};
+pub use suspension::random_suspension;
+
+/// Why a periodic computation was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PeriodicError {
+    /// A cell side is not finite or is below one diameter (a sphere would overlap its own
+    /// image).
+    #[error(
+        "periodic cell side {side} is invalid: it must be finite and at least 2 a (one diameter)"
+    )]
+    CellTooSmall {
+        /// The offending side, units of `a`.
+        side: f64,
+    },
+    /// Two spheres overlap through the periodic boundary (minimum-image gap `<= 0`).
+    #[error("spheres {i} and {j} overlap across the periodic boundary: minimum-image surface gap {gap:.6e} a")]
+    ImageOverlap {
+        /// First sphere (0-based).
+        i: usize,
+        /// Second sphere (0-based).
+        j: usize,
+        /// Minimum-image surface gap, units of `a`.
+        gap: f64,
+    },
+    /// The requested tolerance is outside `[1e-14, 1e-1]` or cannot be met.
+    #[error("Ewald tolerance {tolerance:e} is outside [1e-14, 1e-1] or cannot be reached")]
+    BadTolerance {
+        /// The requested tolerance.
+        tolerance: f64,
+    },
+    /// The splitting parameter is not a finite positive number.
+    #[error("Ewald splitting parameter xi = {xi} must be finite and positive")]
+    BadSplitting {
+        /// The given `xi`.
+        xi: f64,
+    },
+    /// A body is at least as long as the cell in some direction: it would touch its own
+    /// images and its minimum-image unwrapping is ambiguous.
+    #[error("body {body} spans {extent:.3} a, not less than the cell side {side:.3} a; use a larger --box")]
+    BodyLargerThanCell {
+        /// Body index.
+        body: usize,
+        /// The body's largest axis-aligned extent (sphere surfaces included), units of `a`.
+        extent: f64,
+        /// The cell side along that axis.
+        side: f64,
+    },
+    /// Random sequential addition could not place all spheres.
+    #[error("placed only {placed} of {wanted} spheres: the volume fraction is too high for random addition")]
+    Crowded {
+        /// Spheres placed.
+        placed: usize,
+        /// Spheres requested.
+        wanted: usize,
+    },
+}

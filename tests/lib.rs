@@ -36,6 +36,7 @@ pub fn options(model: Model) -> SdOptions {
     SdOptions {
         model,
         near_field: NearFieldOptions::default(),
+        ..SdOptions::default()
     }
 }
 

@@ -244,3 +244,41 @@ fn settle_reports_the_contract_fields() {
         "unknown integrator",
     );
 }
+
+#[test]
+fn periodic_drag_reports_the_cell_and_refuses_bad_cells() {
+    // One sphere of a simple cubic array, phi = 0.027 (L = 5.3733): Hasimoto's RPY value
+    // 1/(1 - 2.83729748/L + (4 pi/3)/L^3) = 2.00415 to the 1e-8 Ewald tolerance.
+    let one = xyz_file("periodic-one.xyz", "1\nc\nS 1 2 3\n");
+    let file = one.to_str().unwrap();
+    let args = ["drag", file, "--model", "rpy-ft", "--boundary", "periodic"];
+    let v = json(&easd(&[&args[..], &["--box", "5.3733", "--json"]].concat()));
+    let l: f64 = 5.3733;
+    let want = 1.0 / (1.0 - 2.837_297_48 / l + 4.0 * std::f64::consts::PI / 3.0 / l.powi(3));
+    assert!((v["drag"].as_f64().unwrap() - want).abs() < 1e-6, "{v}");
+    assert_eq!(v["boundary"], "periodic");
+    assert_eq!(v["box"], serde_json::json!([l, l, l]));
+    assert!(v["ewald"]["error_estimate"].as_f64().unwrap() <= 1e-8);
+    assert_eq!(v["warnings"], serde_json::json!([]));
+
+    assert_one_line_error(&easd(&args), "--box");
+    assert_one_line_error(&easd(&["drag", file, "--box", "10"]), "--boundary periodic");
+    assert_one_line_error(
+        &easd(&["drag", file, "--boundary", "periodic", "--box", "10"]),
+        "F/T models",
+    );
+    assert_one_line_error(
+        &easd(&[&args[..], &["--box", "1.5"]].concat()),
+        "at least 2",
+    );
+    let doublet = xyz_file("periodic-doublet.xyz", "2\nc\nS 0 0 0\nS 2 0 0\n");
+    let d = doublet.to_str().unwrap();
+    let args = ["drag", d, "--model", "sd-ft", "--boundary", "periodic"];
+    assert_one_line_error(
+        &easd(&[&args[..], &["--box", "3.5"]].concat()),
+        "across the periodic boundary",
+    );
+    // Below 3 l_max (12 a): computed, with the thesis 8.1 warning.
+    let v = json(&easd(&[&args[..], &["--box", "10", "--json"]].concat()));
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 1, "{v}");
+}

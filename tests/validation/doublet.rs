@@ -24,6 +24,7 @@ fn resistance(positions: &[Vector3<f64>], labels: &[i64], min_gap: f64) -> DMatr
             intra_body_min_gap: min_gap,
             ..NearFieldOptions::default()
         },
+        ..SdOptions::default()
     };
     StokesianSystem::new(&config, &options)
         .unwrap()

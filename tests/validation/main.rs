@@ -4,6 +4,7 @@
 mod correlations;
 mod doublet;
 mod invariants;
+mod periodic;
 mod reference_data;
 mod single_sphere;
 mod sphere_chain;

@@ -11,10 +11,14 @@ use crate::characterize::{
 use crate::correlations::{posdrag, PosdragError};
 use crate::dynamics::{settle, Integrator, SettleError, SettleOptions, UnknownIntegrator};
 use crate::generate::{dlca, tunable, DlcaOptions, GenerateError};
-use crate::geometry::{parse_xyz, write_xyz, Configuration, GeometryError, XyzError, XyzGeometry};
+use crate::geometry::{
+    parse_xyz, write_xyz, Configuration, GeometryError, XyzError, XyzGeometry,
+    INTRA_BODY_OVERLAP_TOLERANCE,
+};
+use crate::periodic::{EwaldInfo, PeriodicCell};
 use crate::stokesian::{
-    drag_along, DragError, Model, NearFieldOptions, SdError, SdOptions, StokesianSystem,
-    UnknownModel,
+    drag_along, Boundary as SdBoundary, DragError, Model, NearFieldOptions, SdError, SdOptions,
+    StokesianSystem, UnknownModel,
 };
 use nalgebra::{DMatrix, Vector3};
 use serde_json::json;
@@ -100,11 +104,7 @@ fn read_geometry(file: &std::path::Path) -> Result<XyzGeometry, CliError> {
 }
 
 fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
-    if args.boundary == Boundary::Periodic || args.box_side.is_some() {
-        return Err(CliError::Usage(
-            "periodic boundaries are not available yet; use --boundary free".into(),
-        ));
-    }
+    let boundary = scene_boundary(args)?;
     let model: Model = args.model.parse()?;
     if let Some(cutoff) = args
         .lubrication_cutoff
@@ -115,33 +115,130 @@ fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
         )));
     }
     let xyz = read_geometry(&args.file)?;
-    let config = Configuration::new(xyz.positions, &xyz.labels)?;
+    let mut config = Configuration::new(xyz.positions, &xyz.labels)?;
+    if let SdBoundary::Periodic { cell, .. } = &boundary {
+        // Bodies given across the boundary are made whole (minimum image), so that the
+        // reported centres and the rigid-body arms are those of whole bodies.
+        let whole = cell.unwrap_bodies(config.positions(), config.body_of());
+        cell.check_overlaps(&whole, config.body_of(), INTRA_BODY_OVERLAP_TOLERANCE)
+            .map_err(SdError::from)?;
+        config = Configuration::new(whole, &xyz.labels)?;
+    }
     let options = SdOptions {
         model,
         near_field: NearFieldOptions {
             cutoff: args.lubrication_cutoff,
             ..NearFieldOptions::default()
         },
+        boundary,
     };
     Ok(Scene { config, options })
 }
 
-/// The body resistance, the number of lubricated pairs and the wall time in seconds.
-fn body_resistance(scene: &Scene) -> Result<(DMatrix<f64>, usize, f64), CliError> {
+/// The boundary of `--boundary`, `--box` and `--ewald-tolerance`.
+fn scene_boundary(args: &SceneArgs) -> Result<SdBoundary, CliError> {
+    match (args.boundary, &args.box_side) {
+        (Boundary::Free, None) => Ok(SdBoundary::Free),
+        (Boundary::Free, Some(_)) => Err(CliError::Usage("--box needs --boundary periodic".into())),
+        (Boundary::Periodic, None) => Err(CliError::Usage(
+            "--boundary periodic needs --box L (or Lx,Ly,Lz) in units of a".into(),
+        )),
+        (Boundary::Periodic, Some(text)) => {
+            let sides: Vec<f64> = text
+                .split(',')
+                .map(|p| p.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| {
+                    CliError::Usage(format!("--box expects L or Lx,Ly,Lz, got {text:?}"))
+                })?;
+            let cell = match sides[..] {
+                [l] => PeriodicCell::cubic(l),
+                [x, y, z] => PeriodicCell::orthorhombic(Vector3::new(x, y, z)),
+                _ => {
+                    return Err(CliError::Usage(format!(
+                        "--box expects L or Lx,Ly,Lz, got {text:?}"
+                    )))
+                }
+            }
+            .map_err(SdError::from)?;
+            Ok(SdBoundary::Periodic {
+                cell,
+                tolerance: args.ewald_tolerance,
+            })
+        }
+    }
+}
+
+/// The boundary fields of the JSON output.
+fn boundary_json(options: &SdOptions, ewald: Option<EwaldInfo>) -> serde_json::Value {
+    match options.boundary {
+        SdBoundary::Free => json!({"boundary": "free"}),
+        SdBoundary::Periodic { cell, tolerance } => {
+            let p = ewald.map(|e| {
+                json!({
+                    "xi": e.parameters.xi,
+                    "real_cutoff": e.parameters.real_cutoff,
+                    "wave_cutoff": e.parameters.wave_cutoff,
+                    "tolerance": tolerance,
+                    "error_estimate": e.parameters.error_estimate(),
+                    "lattice_vectors": e.lattice_vectors,
+                    "wave_vectors": e.wave_vectors,
+                })
+            });
+            json!({"boundary": "periodic", "box": cell.sides().as_slice(), "ewald": p})
+        }
+    }
+}
+
+/// What a hydrodynamic command computed besides its answer.
+struct Solved {
+    matrix: DMatrix<f64>,
+    lubricated_pairs: usize,
+    wall_s: f64,
+    /// Boundary fields for the JSON output.
+    boundary: serde_json::Value,
+    warnings: Vec<String>,
+}
+
+/// The body resistance, with the number of lubricated pairs, wall time, boundary and
+/// warnings.
+fn body_resistance(scene: &Scene) -> Result<Solved, CliError> {
     let start = Instant::now();
     let system = StokesianSystem::new(&scene.config, &scene.options)?;
     let matrix = system.body_resistance();
-    Ok((
+    Ok(Solved {
         matrix,
-        system.lubricated_pairs(),
-        start.elapsed().as_secs_f64(),
-    ))
+        lubricated_pairs: system.lubricated_pairs(),
+        wall_s: start.elapsed().as_secs_f64(),
+        boundary: boundary_json(&scene.options, system.ewald_info()),
+        warnings: system.warnings().to_vec(),
+    })
+}
+
+/// Adds the boundary fields and warnings to `value`.
+fn with_boundary(mut value: serde_json::Value, solved: &Solved) -> serde_json::Value {
+    if let (Some(map), Some(extra)) = (value.as_object_mut(), solved.boundary.as_object()) {
+        map.extend(extra.clone());
+        map.insert("warnings".into(), json!(solved.warnings));
+    }
+    value
+}
+
+/// Warnings as text lines.
+fn warning_lines(solved: &Solved) -> String {
+    solved
+        .warnings
+        .iter()
+        .map(|w| format!("warning: {w}\n"))
+        .collect()
 }
 
 fn resistance(args: &ResistanceArgs) -> Result<String, CliError> {
     let scene = load_scene(&args.scene)?;
-    let (matrix, lubricated_pairs, wall_s) = body_resistance(&scene)?;
-    let rows: Vec<Vec<f64>> = matrix
+    let solved = body_resistance(&scene)?;
+    let (lubricated_pairs, wall_s) = (solved.lubricated_pairs, solved.wall_s);
+    let rows: Vec<Vec<f64>> = solved
+        .matrix
         .row_iter()
         .map(|r| r.iter().copied().collect())
         .collect();
@@ -154,10 +251,12 @@ fn resistance(args: &ResistanceArgs) -> Result<String, CliError> {
         "lubricated_pairs": lubricated_pairs,
         "wall_s": wall_s,
     });
+    let value = with_boundary(value, &solved);
     Ok(if args.scene.json {
         value.to_string()
     } else {
-        let mut text = format!(
+        let mut text = warning_lines(&solved);
+        text += &format!(
             "{} spheres, {} bodies, model {}, {:.3} s\nbody resistance (F_hydro = -R [V, W]; units 6*pi*eta*a^k):\n",
             scene.config.len(),
             scene.config.n_bodies(),
@@ -176,8 +275,9 @@ fn resistance(args: &ResistanceArgs) -> Result<String, CliError> {
 fn drag(args: &DragArgs) -> Result<String, CliError> {
     let direction = parse_vector(&args.direction, "--direction")?;
     let scene = load_scene(&args.scene)?;
-    let (matrix, lubricated_pairs, wall_s) = body_resistance(&scene)?;
-    let drag = drag_along(&matrix, &direction)?;
+    let solved = body_resistance(&scene)?;
+    let (lubricated_pairs, wall_s) = (solved.lubricated_pairs, solved.wall_s);
+    let drag = drag_along(&solved.matrix, &direction)?;
     let n = scene.config.len() as f64;
     let value = json!({
         "model": scene.options.model.name(),
@@ -191,10 +291,11 @@ fn drag(args: &DragArgs) -> Result<String, CliError> {
         "lubricated_pairs": lubricated_pairs,
         "wall_s": wall_s,
     });
+    let value = with_boundary(value, &solved);
     Ok(if args.scene.json {
         value.to_string()
     } else {
-        format!(
+        warning_lines(&solved) + &format!(
             "{} spheres, {} bodies, model {}, {:.3} s\ndrag (no rotation): {:.6} (6*pi*eta*a*U), {:.6} per sphere\ndrag (torque-free): {:.6}\n",
             scene.config.len(),
             scene.config.n_bodies(),

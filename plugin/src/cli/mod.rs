@@ -148,9 +148,14 @@ pub struct SceneArgs {
     /// Boundary condition.
     #[arg(long, value_enum, default_value_t = Boundary::Free)]
     pub boundary: Boundary,
-    /// Periodic box side in units of a (with --boundary periodic).
+    /// Periodic box side in units of a (with --boundary periodic): a cube, or three
+    /// sides `Lx,Ly,Lz` of an orthorhombic cell.
     #[arg(long = "box")]
-    pub box_side: Option<f64>,
+    pub box_side: Option<String>,
+    /// Largest error of a periodic far-field mobility entry (Ewald sum), relative to the
+    /// isolated-sphere mobility.
+    #[arg(long, default_value_t = crate::stokesian::DEFAULT_EWALD_TOLERANCE)]
+    pub ewald_tolerance: f64,
     /// Lubrication cutoff: pairs closer than this centre distance (units of a) get the
     /// near-field correction [default: 8 for F/T/S models, 12 for F/T].
     #[arg(long)]
@@ -165,7 +170,7 @@ pub struct SceneArgs {
 pub enum Boundary {
     /// Unbounded fluid.
     Free,
-    /// Periodic cubic cell.
+    /// Periodic cell (needs --box and an F/T model: rpy-ft or sd-ft).
     Periodic,
 }
 

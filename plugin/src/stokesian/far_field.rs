@@ -18,7 +18,12 @@ impl FarField {
     /// Assembles and factors `M_inf` for spheres at `positions`. Fails with the index of the
     /// first non-positive pivot if the truncated mobility is not positive definite.
     pub fn new(positions: &[Vector3<f64>], truncation: Truncation) -> Result<Self, usize> {
-        let mut lower = grand_mobility_lower(positions, truncation);
+        Self::factor(grand_mobility_lower(positions, truncation))
+    }
+
+    /// Factors a grand mobility given as a matrix (its lower triangle is read), e.g. the
+    /// periodic one of [`crate::periodic::EwaldSum::dense_ft`].
+    pub fn factor(mut lower: Mat<f64>) -> Result<Self, usize> {
         let n = lower.nrows();
         let par = get_global_parallelism();
         let mut buffer =

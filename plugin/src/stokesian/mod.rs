@@ -1,14 +1,19 @@
-//! Stokesian Dynamics in an unbounded fluid: far field by the inverted grand mobility,
+//! Stokesian Dynamics in an unbounded fluid or a periodic cell ([`Boundary`]): far field by the inverted grand mobility,
 //! near field by pairwise exact two-sphere lubrication, rigid bodies by exact projection.
 
+mod boundary;
 mod drag;
 mod far_field;
 mod model;
 mod near_field;
 mod system;
 
+pub use boundary::{Boundary, DEFAULT_EWALD_TOLERANCE};
 pub use drag::{drag_along, Drag, DragError};
 pub use far_field::FarField;
 pub use model::{Lubrication, Model, UnknownModel};
-pub use near_field::{pair_correction, NearFieldOptions, PairCorrection, FTS_CUTOFF, FT_CUTOFF};
+pub use near_field::{
+    near_field_corrections_at, pair_correction, NearFieldOptions, PairCorrection, FTS_CUTOFF,
+    FT_CUTOFF,
+};
 pub use system::{SdError, SdOptions, SphereLoads, StokesianSystem, MAX_DENSE_BYTES};

@@ -122,10 +122,26 @@ pub fn near_field_corrections(
     options: &NearFieldOptions,
     truncation: Truncation,
 ) -> Vec<PairCorrection> {
+    let pairs: Vec<_> = pairs
+        .iter()
+        .map(|&(i, j)| (i, j, positions[j] - positions[i], same_body(i, j)))
+        .collect();
+    near_field_corrections_at(&pairs, options, truncation)
+}
+
+/// As [`near_field_corrections`] for pairs `(i, j, d, same_body)` given with their
+/// displacement `d = x_j - x_i` (in a periodic cell: to any image of `j`, and `i = j` for
+/// a sphere and one of its images) and whether the two spheres belong to one rigid body
+/// (not to a body and its image).
+pub fn near_field_corrections_at(
+    pairs: &[(usize, usize, Vector3<f64>, bool)],
+    options: &NearFieldOptions,
+    truncation: Truncation,
+) -> Vec<PairCorrection> {
     pairs
         .par_iter()
-        .map(|&(i, j)| {
-            let min_gap = if same_body(i, j) {
+        .map(|&(i, j, d, same_body)| {
+            let min_gap = if same_body {
                 options.intra_body_min_gap
             } else {
                 0.0
@@ -133,7 +149,7 @@ pub fn near_field_corrections(
             PairCorrection {
                 i,
                 j,
-                block: pair_correction(&(positions[j] - positions[i]), min_gap, truncation),
+                block: pair_correction(&d, min_gap, truncation),
             }
         })
         .collect()

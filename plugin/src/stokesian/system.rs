@@ -8,10 +8,14 @@
 //! field contributes `Sigma^T M^-1 Sigma` (six solves per body) and each lubricated pair
 //! its projected block.
 
+use super::boundary::{periodic_scene, Boundary};
 use super::far_field::FarField;
 use super::model::{Lubrication, Model};
-use super::near_field::{near_field_corrections, NearFieldOptions, PairCorrection};
+use super::near_field::{
+    near_field_corrections, near_field_corrections_at, NearFieldOptions, PairCorrection,
+};
 use crate::geometry::{Configuration, GeometryError};
+use crate::periodic::{EwaldInfo, PeriodicError};
 use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
 use faer::Mat;
@@ -24,6 +28,8 @@ pub struct SdOptions {
     pub model: Model,
     /// Where lubrication is applied.
     pub near_field: NearFieldOptions,
+    /// The fluid's boundary (default: unbounded).
+    pub boundary: Boundary,
 }
 
 /// Why a Stokesian Dynamics evaluation failed.
@@ -57,6 +63,13 @@ pub enum SdError {
         /// The limit, GiB.
         limit_gib: f64,
     },
+    /// The periodic scene was refused (cell too small, overlap through the boundary,
+    /// unreachable Ewald tolerance).
+    #[error(transparent)]
+    Periodic(#[from] PeriodicError),
+    /// Periodic boundaries are implemented for the F/T truncation only.
+    #[error("periodic boundaries support the F/T models (rpy-ft, sd-ft) only: the stresslet Ewald sums are not implemented yet")]
+    PeriodicNeedsFt,
     /// An input vector has the wrong length.
     #[error("expected {expected} values, got {got}")]
     Length {
@@ -90,6 +103,8 @@ pub struct StokesianSystem {
     rigid: RigidMap,
     far_field: FarField,
     near_field: Vec<PairCorrection>,
+    ewald: Option<EwaldInfo>,
+    warnings: Vec<String>,
 }
 
 impl StokesianSystem {
@@ -108,33 +123,76 @@ impl StokesianSystem {
             });
         }
         let body_of = config.body_of();
-        let rigid = RigidMap::new(positions, body_of, &config.body_centres(), dof);
-        let far_field = FarField::new(positions, truncation)
-            .map_err(|index| SdError::FarFieldNotPositiveDefinite { index })?;
-        let cutoff = options.near_field.cutoff_for(truncation);
-        let pairs = match model.lubrication() {
-            Lubrication::None => Vec::new(),
-            Lubrication::AllPairs => config.pairs_within(cutoff),
-            Lubrication::BetweenBodies => {
-                let mut pairs = config.pairs_within(cutoff);
-                pairs.retain(|&(i, j)| body_of[i] != body_of[j]);
-                pairs
+        // Whether a pair of spheres of one body (`same`) or of different bodies (or a body
+        // and an image) gets the near-field correction.
+        let lubricate = |same: bool| match model.lubrication() {
+            Lubrication::None => false,
+            Lubrication::AllPairs => true,
+            Lubrication::BetweenBodies => !same,
+        };
+        let same_body = |i: usize, j: usize| body_of[i] == body_of[j];
+        let not_pd = |index| SdError::FarFieldNotPositiveDefinite { index };
+        let (rigid, far_field, near_field, ewald, warnings) = match &options.boundary {
+            Boundary::Free => {
+                let rigid = RigidMap::new(positions, body_of, &config.body_centres(), dof);
+                let far_field = FarField::new(positions, truncation).map_err(not_pd)?;
+                let mut pairs = match model.lubrication() {
+                    Lubrication::None => Vec::new(),
+                    _ => config.pairs_within(options.near_field.cutoff_for(truncation)),
+                };
+                pairs.retain(|&(i, j)| lubricate(same_body(i, j)));
+                let near_field = near_field_corrections(
+                    positions,
+                    &pairs,
+                    same_body,
+                    &options.near_field,
+                    truncation,
+                );
+                (rigid, far_field, near_field, None, Vec::new())
+            }
+            Boundary::Periodic { cell, tolerance } => {
+                let scene = periodic_scene(
+                    config,
+                    cell,
+                    *tolerance,
+                    truncation,
+                    &options.near_field,
+                    lubricate,
+                )?;
+                let rigid = RigidMap::new(&scene.positions, body_of, &scene.centres, dof);
+                let far_field = FarField::factor(scene.mobility).map_err(not_pd)?;
+                let near_field =
+                    near_field_corrections_at(&scene.pairs, &options.near_field, truncation);
+                (
+                    rigid,
+                    far_field,
+                    near_field,
+                    Some(scene.ewald),
+                    scene.warnings,
+                )
             }
         };
-        let near_field = near_field_corrections(
-            positions,
-            &pairs,
-            |i, j| body_of[i] == body_of[j],
-            &options.near_field,
-            truncation,
-        );
         Ok(Self {
             model,
             dof,
             rigid,
             far_field,
             near_field,
+            ewald,
+            warnings,
         })
+    }
+
+    /// Parameters and estimated error of the periodic far field's Ewald sum (`None` in
+    /// free space).
+    pub fn ewald_info(&self) -> Option<EwaldInfo> {
+        self.ewald
+    }
+
+    /// Warnings about the scene (periodic cell small against a body, shortened
+    /// lubrication cut-off); empty when there is nothing to say.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The model this system was built for.

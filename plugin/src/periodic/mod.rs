@@ -6,6 +6,8 @@
 //! - [`kernels`]: the split real- and wave-space blocks (derivation in its documentation).
 //! - [`parameters`]: `xi`, `r_c`, `k_c` for a tolerance, with the error estimate.
 //! - [`EwaldSum`]: the dense periodic mobility.
+//! - [`PeriodicOperator`]: the same matrix-free, real space by cell lists and wave space by
+//!   spectral Ewald ([`pme`], FFT), `O(N log N)`; [`conjugate_gradients`] solves with it.
 //!
 //! Conventions are those of [`crate::mobility`] (units `a = 1`, `6 pi eta = 1`, `V = M F`
 //! with `V = (U, Omega)` relative to the ambient flow and `F = (-F_hydro, -T_hydro)`). The
@@ -16,16 +18,25 @@
 
 mod cell;
 mod dense;
+mod fft3;
 pub mod kernels;
+mod operator;
 pub mod parameters;
+pub mod pme;
+mod real_space;
+mod solve;
 mod suspension;
 
+#[cfg(test)]
+mod pme_tests;
 #[cfg(test)]
 mod tests;
 
 pub use cell::PeriodicCell;
 pub use dense::{EwaldInfo, EwaldSum};
+pub use operator::{PeriodicOperator, PmeInfo, PmeOptions};
 pub use parameters::{choose_parameters, default_xi, EwaldParameters};
+pub use solve::{conjugate_gradients, SolveError, SolveInfo};
 pub use suspension::random_suspension;
 
 /// Why a periodic computation was refused.
@@ -80,5 +91,14 @@ pub enum PeriodicError {
         placed: usize,
         /// Spheres requested.
         wanted: usize,
+    },
+    /// The PME grid does not resolve the wave-space cut-off (`pi M / L < k_c`), or the
+    /// window would be wider than the Ewald Gaussian.
+    #[error("PME grid of {grid} points per axis under-resolves the wave-space cut-off: at least {needed} needed")]
+    GridTooCoarse {
+        /// Grid points per axis given.
+        grid: usize,
+        /// Grid points per axis needed.
+        needed: usize,
     },
 }

@@ -1,0 +1,125 @@
+//! The matrix-free periodic F/T mobility: real space by neighbour blocks
+//! ([`super::real_space`]) plus wave space by spectral Ewald ([`super::pme`]), `O(N log N)`
+//! per product for fixed volume fraction.
+//!
+//! The splitting parameter is chosen so that the real-space cut-off is about 2.5 mean
+//! sphere spacings `(V/N)^(1/3)` (at least `4 a`): a fixed number of neighbours (about 65
+//! at any volume fraction) keeps the real space `O(N)`, and the grid then grows as `N`.
+
+use nalgebra::Vector3;
+
+use super::cell::PeriodicCell;
+use super::parameters::{choose_parameters, real_error, EwaldParameters};
+use super::pme::{choose_grid, GridParameters, SpectralEwald};
+use super::real_space::RealSpace;
+use super::PeriodicError;
+
+/// Options of the matrix-free periodic mobility.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PmeOptions {
+    /// Largest error of a mobility entry (Ewald truncation) the sum may leave; the grid
+    /// adds at most a fifth of it.
+    pub tolerance: f64,
+    /// Splitting parameter (default: from the target real-space cut-off).
+    pub xi: Option<f64>,
+    /// Grid points per axis (default: the smallest that resolves `k_c`).
+    pub grid: Option<usize>,
+}
+
+impl Default for PmeOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-6,
+            xi: None,
+            grid: None,
+        }
+    }
+}
+
+/// What the operator was built with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PmeInfo {
+    /// Ewald parameters and truncation error estimate.
+    pub ewald: EwaldParameters,
+    /// Grid, window support and shape.
+    pub grid: GridParameters,
+    /// Stored real-space neighbour blocks.
+    pub real_blocks: usize,
+}
+
+/// The periodic F/T mobility of one configuration as an operator.
+pub struct PeriodicOperator {
+    positions: Vec<Vector3<f64>>,
+    real: RealSpace,
+    wave: SpectralEwald,
+    info: PmeInfo,
+}
+
+impl PeriodicOperator {
+    /// Builds the operator for spheres at `positions` (checked by the caller for overlaps).
+    pub fn new(
+        cell: PeriodicCell,
+        positions: &[Vector3<f64>],
+        options: &PmeOptions,
+    ) -> Result<Self, PeriodicError> {
+        let tolerance = options.tolerance;
+        let xi = match options.xi {
+            Some(xi) => xi,
+            None => {
+                let spacing = (cell.volume() / positions.len().max(1) as f64).cbrt();
+                let target = (2.5 * spacing).max(4.0).min(0.5 * cell.min_side());
+                xi_for_cutoff(&cell, target, 0.5 * tolerance)
+            }
+        };
+        let ewald = choose_parameters(&cell, tolerance, Some(xi))?;
+        let grid = choose_grid(&cell, &ewald, tolerance, options.grid)?;
+        let real = RealSpace::new(&cell, positions, ewald.xi, ewald.real_cutoff);
+        let info = PmeInfo {
+            ewald,
+            grid,
+            real_blocks: real.blocks(),
+        };
+        Ok(Self {
+            positions: positions.to_vec(),
+            real,
+            wave: SpectralEwald::new(cell, ewald.xi, grid),
+            info,
+        })
+    }
+
+    /// Parameters and sizes.
+    pub fn info(&self) -> PmeInfo {
+        self.info
+    }
+
+    /// Number of unknowns, `6 N`.
+    pub fn len(&self) -> usize {
+        6 * self.positions.len()
+    }
+
+    /// Always false for a built operator.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// `out = M f` (grand vectors `[F, T]` -> `[U, Omega]`, 6 per sphere).
+    pub fn apply(&self, f: &[f64], out: &mut [f64]) {
+        self.wave.apply(&self.positions, f, out);
+        self.real.apply_add(f, out);
+    }
+}
+
+/// The splitting parameter whose real-space error at cut-off `r_c` is `target` (bisection
+/// on the decreasing [`real_error`]).
+fn xi_for_cutoff(cell: &PeriodicCell, r_c: f64, target: f64) -> f64 {
+    let (mut lo, mut hi) = (1e-3f64, 20.0f64);
+    for _ in 0..100 {
+        let mid = (lo * hi).sqrt();
+        if real_error(cell, mid, r_c) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}

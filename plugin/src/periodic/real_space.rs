@@ -1,0 +1,152 @@
+//! The real-space part of the periodic mobility as a sparse block operator: for every
+//! sphere the `6 x 6` blocks of the neighbours within `r_c` (all images summed), found by a
+//! cell list (`O(N)` for bounded density), plus its own block (isolated sphere, its
+//! images, minus the wave part's self-interaction). Rows are independent, so the product
+//! runs in parallel over spheres.
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use super::cell::PeriodicCell;
+use super::kernels::{add_real_ft, wave_self_ft};
+use crate::mobility::{self_mobility_ft, BlockFt};
+use crate::tensor::FT_DOF;
+
+/// Neighbour blocks per sphere (both `(i, j)` and `(j, i)` are stored).
+pub struct RealSpace {
+    /// `rows[i]` = `(j, M_ij)` over neighbours `j != i`.
+    rows: Vec<Vec<(usize, BlockFt)>>,
+    /// Own block of every sphere (the same for all).
+    own: BlockFt,
+}
+
+impl RealSpace {
+    /// Blocks for spheres at `positions` with splitting `xi` and cut-off `r_c`.
+    pub fn new(cell: &PeriodicCell, positions: &[Vector3<f64>], xi: f64, r_c: f64) -> Self {
+        let mut own = self_mobility_ft();
+        let (uf, ot) = wave_self_ft(xi);
+        for k in 0..3 {
+            own[(k, k)] -= uf;
+            own[(3 + k, 3 + k)] -= ot;
+        }
+        for n in cell.lattice_vectors(r_c).iter().skip(1) {
+            add_real_ft(n, xi, &mut own);
+        }
+        let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
+        let neighbours = neighbour_lists(cell, positions, r_c);
+        let rc2 = r_c * r_c;
+        let rows = neighbours
+            .par_iter()
+            .enumerate()
+            .map(|(i, list)| {
+                list.iter()
+                    .map(|&j| {
+                        let r = cell.minimum_image(&(positions[i] - positions[j]));
+                        let mut block = BlockFt::zeros();
+                        for n in &lattice {
+                            let d = r + n;
+                            if d.norm_squared() < rc2 {
+                                add_real_ft(&d, xi, &mut block);
+                            }
+                        }
+                        (j, block)
+                    })
+                    .collect()
+            })
+            .collect();
+        Self { rows, own }
+    }
+
+    /// Number of stored neighbour blocks.
+    pub fn blocks(&self) -> usize {
+        self.rows.iter().map(Vec::len).sum()
+    }
+
+    /// `out += M_real f` for grand vectors of 6 entries per sphere.
+    pub fn apply_add(&self, f: &[f64], out: &mut [f64]) {
+        out.par_chunks_mut(FT_DOF)
+            .zip(self.rows.par_iter())
+            .enumerate()
+            .for_each(|(i, (y, row))| {
+                let mut acc = [0.0; FT_DOF];
+                add_block(&self.own, &f[i * FT_DOF..(i + 1) * FT_DOF], &mut acc);
+                for (j, block) in row {
+                    add_block(block, &f[j * FT_DOF..(j + 1) * FT_DOF], &mut acc);
+                }
+                for (o, a) in y.iter_mut().zip(acc) {
+                    *o += a;
+                }
+            });
+    }
+}
+
+fn add_block(block: &BlockFt, x: &[f64], acc: &mut [f64; FT_DOF]) {
+    for q in 0..FT_DOF {
+        let xq = x[q];
+        for p in 0..FT_DOF {
+            acc[p] += block[(p, q)] * xq;
+        }
+    }
+}
+
+/// For every sphere the other spheres with some image closer than `r_c`: a periodic cell
+/// list when at least three cells of side `>= r_c` fit along every axis (then
+/// `r_c <= L/3` and only the minimum image can be that close), otherwise every pair.
+fn neighbour_lists(cell: &PeriodicCell, positions: &[Vector3<f64>], r_c: f64) -> Vec<Vec<usize>> {
+    let sides = cell.sides();
+    let counts: [usize; 3] = std::array::from_fn(|k| (sides[k] / r_c).floor() as usize);
+    let n = positions.len();
+    if counts.iter().any(|&c| c < 3) {
+        // Small cell: every pair, any image within r_c (the lattice is summed per block).
+        let lattice = cell.lattice_vectors(r_c + 0.5 * sides.norm());
+        return (0..n)
+            .map(|i| {
+                (0..n)
+                    .filter(|&j| {
+                        j != i && {
+                            let r = cell.minimum_image(&(positions[i] - positions[j]));
+                            lattice.iter().any(|m| (r + m).norm() < r_c)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+    }
+    let key = |p: &Vector3<f64>| -> [usize; 3] {
+        let w = cell.wrap(p);
+        std::array::from_fn(|k| ((w[k] / sides[k] * counts[k] as f64) as usize).min(counts[k] - 1))
+    };
+    let index = |c: [usize; 3]| (c[0] * counts[1] + c[1]) * counts[2] + c[2];
+    let mut bins: Vec<Vec<usize>> = vec![Vec::new(); counts.iter().product()];
+    for (i, p) in positions.iter().enumerate() {
+        bins[index(key(p))].push(i);
+    }
+    let rc2 = r_c * r_c;
+    positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let c = key(p);
+            let mut list = Vec::new();
+            for dx in [counts[0] - 1, 0, 1] {
+                for dy in [counts[1] - 1, 0, 1] {
+                    for dz in [counts[2] - 1, 0, 1] {
+                        let other = [
+                            (c[0] + dx) % counts[0],
+                            (c[1] + dy) % counts[1],
+                            (c[2] + dz) % counts[2],
+                        ];
+                        for &j in &bins[index(other)] {
+                            if j != i
+                                && cell.minimum_image(&(positions[j] - p)).norm_squared() < rc2
+                            {
+                                list.push(j);
+                            }
+                        }
+                    }
+                }
+            }
+            list
+        })
+        .collect()
+}

@@ -5,8 +5,9 @@
 //! REPEATS runs in a warm process; each case runs in a child process so that its peak
 //! resident memory (VmHWM) is its own.
 //!
-//! `cargo run --release -p easd --example bench_periodic [-- N1,N2,... [REPEATS [DENSE_MAX]]]`
-//! (defaults `1000,10000 3 2000`). Prints a Markdown table and the fitted exponent of the
+//! `cargo run --release -p easd --example bench_periodic [-- N1,N2,... [REPEATS [DENSE_MAX [CG_MAX]]]]`
+//! (defaults `1000,10000 3 2000 20000`: dense only up to DENSE_MAX spheres, the CG solve
+//! only up to CG_MAX). Prints a Markdown table and the fitted exponent of the
 //! PME product time in `N`.
 
 mod common;
@@ -42,7 +43,7 @@ fn scene(n: usize) -> (PeriodicCell, Vec<nalgebra::Vector3<f64>>, Vec<f64>) {
 }
 
 /// Child: one case; prints `build apply solve iterations grid peak_mib`.
-fn child(case: &str, n: usize, repeats: usize) {
+fn child(case: &str, n: usize, repeats: usize, solve_too: bool) {
     let (cell, x, f) = scene(n);
     let mut y = vec![0.0; f.len()];
     match case {
@@ -57,12 +58,16 @@ fn child(case: &str, n: usize, repeats: usize) {
             let op = PeriodicOperator::new(cell, &x, &options).expect("operator");
             let apply = best_of(repeats, || op.apply(&f, &mut y));
             let mut iterations = 0;
-            let solve = best_of(repeats, || {
-                let mut sol = vec![0.0; f.len()];
-                iterations = conjugate_gradients(&op, &f, &mut sol, 1e-6, 500)
-                    .expect("converges")
-                    .iterations;
-            });
+            let solve = if !solve_too {
+                f64::NAN
+            } else {
+                best_of(repeats, || {
+                    let mut sol = vec![0.0; f.len()];
+                    iterations = conjugate_gradients(&op, &f, &mut sol, 1e-6, 500)
+                        .expect("converges")
+                        .iterations;
+                })
+            };
             let grid = op.info().grid.grid[0];
             println!(
                 "{build} {apply} {solve} {iterations} {grid} {}",
@@ -94,7 +99,12 @@ fn child(case: &str, n: usize, repeats: usize) {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() > 1 && args[1] == "--child" {
-        child(&args[2], args[3].parse().unwrap(), args[4].parse().unwrap());
+        child(
+            &args[2],
+            args[3].parse().unwrap(),
+            args[4].parse().unwrap(),
+            args[5] == "solve",
+        );
         return;
     }
     let sizes: Vec<usize> = args
@@ -105,6 +115,7 @@ fn main() {
         .collect();
     let repeats: usize = args.get(2).map_or(3, |s| s.parse().expect("REPEATS"));
     let dense_max: usize = args.get(3).map_or(2000, |s| s.parse().expect("DENSE_MAX"));
+    let cg_max: usize = args.get(4).map_or(20000, |s| s.parse().expect("CG_MAX"));
     println!("phi = {PHI}, tolerance {TOLERANCE:e}, best of {repeats}\n");
     println!("| N | method | build (s) | M f (s) | CG solve (s) | CG iterations | grid | peak memory (MiB) |");
     println!("|---|---|---|---|---|---|---|---|");
@@ -116,7 +127,13 @@ fn main() {
                 continue;
             }
             let out = Command::new(&exe)
-                .args(["--child", case, &n.to_string(), &repeats.to_string()])
+                .args([
+                    "--child",
+                    case,
+                    &n.to_string(),
+                    &repeats.to_string(),
+                    if n <= cg_max { "solve" } else { "no-solve" },
+                ])
                 .output()
                 .expect("child runs");
             let text = String::from_utf8_lossy(&out.stdout);

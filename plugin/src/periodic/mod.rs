@@ -19,6 +19,7 @@
 mod cell;
 mod dense;
 mod fft3;
+mod finite_size;
 pub mod kernels;
 mod operator;
 pub mod parameters;
@@ -34,6 +35,7 @@ mod tests;
 
 pub use cell::PeriodicCell;
 pub use dense::{EwaldInfo, EwaldSum};
+pub use finite_size::{carnahan_starling_structure_factor, sangani_mo_corrected_speed};
 pub use operator::{PeriodicOperator, PmeInfo, PmeOptions};
 pub use parameters::{choose_parameters, default_xi, EwaldParameters};
 pub use solve::{conjugate_gradients, SolveError, SolveInfo};

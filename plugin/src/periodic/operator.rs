@@ -1,5 +1,5 @@
 //! The matrix-free periodic F/T mobility: real space by neighbour blocks
-//! ([`super::real_space`]) plus wave space by spectral Ewald ([`super::pme`]), `O(N log N)`
+//! from a periodic cell list plus wave space by spectral Ewald ([`super::pme`]), `O(N log N)`
 //! per product for fixed volume fraction.
 //!
 //! The splitting parameter is chosen so that the real-space cut-off is about 2.5 mean

@@ -175,18 +175,28 @@ impl SpectralEwald {
     }
 
     /// `out = M_wave f` for grand vectors of 6 entries per sphere at `positions`.
+    ///
+    /// Spheres are visited in the order of their window's first grid point, so that
+    /// successive windows overlap in memory (on a 120^3 grid this is what keeps spreading
+    /// and gathering in cache).
     pub fn apply(&self, positions: &[Vector3<f64>], f: &[f64], out: &mut [f64]) {
         let [m0, m1, m2] = self.params.grid;
         let cells = m0 * m1 * m2;
         let stencils: Vec<[Stencil; 3]> = positions.iter().map(|x| self.stencils(x)).collect();
+        let mut order: Vec<usize> = (0..positions.len()).collect();
+        order.sort_by_key(|&j| {
+            let s = &stencils[j];
+            let c = |a: usize| s[a].start.rem_euclid(self.params.grid[a] as i64) as usize;
+            (c(0) * m1 + c(1)) * m2 + c(2)
+        });
         // Spread: one grid per component, in parallel over components.
         let mut grids: Vec<Vec<f64>> = (0..FT_DOF)
             .into_par_iter()
             .map(|comp| {
                 let mut grid = vec![0.0; cells];
-                for (j, s) in stencils.iter().enumerate() {
+                for &j in &order {
                     let q = f[j * FT_DOF + comp];
-                    self.for_window(s, |idx, w| grid[idx] += w * q);
+                    self.for_window(&stencils[j], |idx, w| grid[idx] += w * q);
                 }
                 grid
             })
@@ -203,18 +213,22 @@ impl SpectralEwald {
         for (g, s) in grids.iter_mut().zip(spectra.iter_mut()) {
             self.fft.inverse(s, g);
         }
-        // Gather.
-        out.par_chunks_mut(FT_DOF)
-            .zip(stencils.par_iter())
-            .for_each(|(y, s)| {
+        // Gather, in window order, then put back in sphere order.
+        let gathered: Vec<[f64; FT_DOF]> = order
+            .par_iter()
+            .map(|&j| {
                 let mut acc = [0.0; FT_DOF];
-                self.for_window(s, |idx, w| {
+                self.for_window(&stencils[j], |idx, w| {
                     for (comp, a) in acc.iter_mut().enumerate() {
                         *a += w * grids[comp][idx];
                     }
                 });
-                y.copy_from_slice(&acc);
-            });
+                acc
+            })
+            .collect();
+        for (&j, acc) in order.iter().zip(&gathered) {
+            out[j * FT_DOF..(j + 1) * FT_DOF].copy_from_slice(acc);
+        }
     }
 
     /// Applies the deconvolved wave-space weights to the six spectra in place (kernels

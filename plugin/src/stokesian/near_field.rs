@@ -129,7 +129,7 @@ pub fn near_field_corrections(
     near_field_corrections_at(&pairs, options, truncation)
 }
 
-/// As [`near_field_corrections`] for pairs `(i, j, d, same_body)` given with their
+/// As `near_field_corrections` for pairs `(i, j, d, same_body)` given with their
 /// displacement `d = x_j - x_i` (in a periodic cell: to any image of `j`, and `i = j` for
 /// a sphere and one of its images) and whether the two spheres belong to one rigid body
 /// (not to a body and its image).

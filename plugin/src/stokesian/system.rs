@@ -189,8 +189,8 @@ impl StokesianSystem {
         self.ewald
     }
 
-    /// Warnings about the scene (periodic cell small against a body, shortened
-    /// lubrication cut-off); empty when there is nothing to say.
+    /// Warnings about the scene (a periodic cell small against a body, thesis 8.1); empty
+    /// when there is nothing to say.
     pub fn warnings(&self) -> &[String] {
         &self.warnings
     }

@@ -88,10 +88,16 @@ fn each_bad_input_has_its_own_code() {
     ];
     refused(&mut h, mobility, &overlap, ErrorCode::Overlap);
 
+    // Periodic far fields are F/T only in this version: an explicit F/T/S model is refused,
+    // and so is a cell smaller than a sphere.
     let mut periodic = mobility;
     periodic.boundary = 1;
     periodic.box_length = 20.0 * RADIUS;
+    periodic.model = easd_protocol::ModelCode::SdFts as u32;
     refused(&mut h, periodic, &good, ErrorCode::Unsupported);
+    periodic.model = 0;
+    periodic.box_length = 1.5 * RADIUS;
+    refused(&mut h, periodic, &good, ErrorCode::BadHeader);
 
     let too_many: Vec<WireEntry> = (0..easd_protocol::limits::MAX_SPHERES as u64 + 1)
         .map(|i| sphere(i, 0, [3.0 * i as f64, 0.0, 0.0], [0.0; 3]))

@@ -254,3 +254,34 @@ fn several_hosts_are_served_at_once() {
         t.join().expect("host thread");
     }
 }
+
+#[test]
+fn one_sphere_in_a_periodic_cell_follows_hasimoto() {
+    // Hasimoto (1959): U / U_Stokes = 1 - 2.83729748 a/L + (4 pi / 3) (a/L)^3, exact for
+    // the RPY (rpy-ft) periodic mobility; the service's Ewald tolerance is 1e-8, so 1e-6.
+    let mut h = Harness::start();
+    let f = 1e-12;
+    let stokes = f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
+    for side in [5.0, 10.0, 40.0] {
+        let mut request = header(RequestKind::Mobility);
+        request.boundary = 1;
+        request.box_length = side * RADIUS;
+        request.model = easd_protocol::ModelCode::RpyFt as u32;
+        let (reply, out) = h.call(
+            request,
+            &[sphere(1, 1, [0.3, 0.2, 0.1], [0.0, -f, 0.0]), body(1)],
+        );
+        assert!(
+            reply.status <= Status::Warning as u32,
+            "{}",
+            reply.message_text()
+        );
+        let x = 1.0 / side;
+        let hasimoto = 1.0 - 2.83729748 * x + 4.0 * std::f64::consts::PI / 3.0 * x.powi(3);
+        let ratio = -out[0].velocity[1] / stokes;
+        assert!(
+            (ratio - hasimoto).abs() < 1e-6,
+            "L = {side} a: {ratio} vs {hasimoto}"
+        );
+    }
+}

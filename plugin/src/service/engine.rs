@@ -13,7 +13,8 @@ use super::body_cache::BodyCache;
 use super::scene_loads::{body_loads, map_geometry_error, model_for, sd_error};
 use crate::dynamics::{settle, SettleOptions};
 use crate::geometry::Configuration;
-use crate::stokesian::{SdOptions, StokesianSystem};
+use crate::periodic::PeriodicCell;
+use crate::stokesian::{Boundary, SdOptions, StokesianSystem};
 use easd_protocol::limits::MAX_SPHERES;
 use easd_protocol::units::Scales;
 use easd_protocol::{
@@ -105,7 +106,7 @@ impl Engine {
             RequestKind::Hello => {
                 header.max_spheres = MAX_SPHERES as u32;
                 header.set_message(&format!(
-                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance advance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free",
+                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance advance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free, periodic (F/T models)",
                     env!("CARGO_PKG_VERSION")
                 ));
                 return Ok(false);
@@ -114,10 +115,11 @@ impl Engine {
             _ => {}
         }
         let scene = validate_scene(request, entries)?;
-        if scene.boundary == BoundaryCode::Periodic {
+        let periodic = scene.boundary == BoundaryCode::Periodic;
+        if periodic && matches!(scene.kind, RequestKind::Advance | RequestKind::Characterise) {
             return Err(ProtocolError::new(
                 ErrorCode::Unsupported,
-                "periodic boundaries are not available in this version; send boundary 0 (free)",
+                "advance and characterise are free-space only in this version; periodic scenes take mobility, resistance and validate",
             ));
         }
         let positions: Vec<Vector3<f64>> =
@@ -125,8 +127,13 @@ impl Engine {
         let labels: Vec<i64> = scene.sphere_body.iter().map(|&b| b as i64).collect();
         let config =
             Configuration::new(positions, &labels).map_err(|e| map_geometry_error(&e, &scene))?;
-        let model = model_for(scene.model);
-        header.model = scene_model_code(scene.model);
+        let model = model_for(scene.model, periodic);
+        header.model = model_code(model);
+        let options = SdOptions {
+            model,
+            boundary: boundary_for(&scene)?,
+            ..SdOptions::default()
+        };
         match scene.kind {
             RequestKind::Validate => {
                 let none = Solution {
@@ -143,15 +150,11 @@ impl Engine {
                     .zip(&torque)
                     .flat_map(|(f, t)| f.iter().chain(t.iter()).copied().collect::<Vec<_>>())
                     .collect();
-                let solution = if config.n_bodies() == 1 {
+                let solution = if config.n_bodies() == 1 && !periodic {
                     self.cache
                         .mobility(&config, &scene.orientation[0], &external, model)?
                 } else {
-                    let options = SdOptions {
-                        model,
-                        ..SdOptions::default()
-                    };
-                    let system = StokesianSystem::new(&config, &options).map_err(sd_error)?;
+                    let system = system(&config, &options, header)?;
                     let xi = system.body_velocities(&external).map_err(sd_error)?;
                     let loads = system.sphere_loads(&xi, &[0.0; 5]).map_err(sd_error)?;
                     Solution {
@@ -169,11 +172,7 @@ impl Engine {
                     .zip(&scene.body_angular_velocity)
                     .flat_map(|(v, w)| v.iter().chain(w.iter()).copied().collect::<Vec<_>>())
                     .collect();
-                let options = SdOptions {
-                    model,
-                    ..SdOptions::default()
-                };
-                let system = StokesianSystem::new(&config, &options).map_err(sd_error)?;
+                let system = system(&config, &options, header)?;
                 let loads = system.sphere_loads(&xi, &[0.0; 5]).map_err(sd_error)?;
                 let solution = Solution {
                     xi,
@@ -192,12 +191,47 @@ impl Engine {
     }
 }
 
-/// The model code reported back: `auto` resolves to the engine's default.
-fn scene_model_code(requested: ModelCode) -> u32 {
-    match requested {
-        ModelCode::Auto => ModelCode::SdFts as u32,
-        other => other as u32,
+/// The wire code of the model used.
+fn model_code(model: crate::stokesian::Model) -> u32 {
+    use crate::stokesian::Model;
+    (match model {
+        Model::RpyFt => ModelCode::RpyFt,
+        Model::RpyFts => ModelCode::RpyFts,
+        Model::SdFt => ModelCode::SdFt,
+        Model::SdFts => ModelCode::SdFts,
+        Model::SdFtsInter => ModelCode::SdFtsInter,
+    }) as u32
+}
+
+/// Ewald tolerance of periodic far fields (largest error of a mobility entry).
+const EWALD_TOLERANCE: f64 = 1e-8;
+
+/// The engine boundary of a scene: free space, or its cubic cell.
+fn boundary_for(scene: &Scene) -> Result<Boundary, ProtocolError> {
+    match scene.boundary {
+        BoundaryCode::Free => Ok(Boundary::Free),
+        BoundaryCode::Periodic => Ok(Boundary::Periodic {
+            cell: PeriodicCell::cubic(scene.box_length).map_err(|e| {
+                ProtocolError::new(ErrorCode::BadHeader, format!("box_length: {e}"))
+            })?,
+            tolerance: EWALD_TOLERANCE,
+        }),
     }
+}
+
+/// Builds the SD operator; its warnings (e.g. a periodic cell under 3 l_max, thesis 8.1)
+/// become a Warning status with the message.
+fn system(
+    config: &Configuration,
+    options: &SdOptions,
+    header: &mut ResponseHeader,
+) -> Result<StokesianSystem, ProtocolError> {
+    let system = StokesianSystem::new(config, options).map_err(sd_error)?;
+    if !system.warnings().is_empty() {
+        header.status = Status::Warning as u32;
+        header.set_message(&system.warnings().join("; "));
+    }
+    Ok(system)
 }
 
 /// Per body alone in free space: settle under the external force on its spheres (equal on

@@ -2,14 +2,17 @@
 //! body, and engine errors as protocol errors that name the host's ids.
 
 use crate::geometry::{Configuration, GeometryError};
+use crate::periodic::PeriodicError;
 use crate::stokesian::{Model, SdError};
 use easd_protocol::{ErrorCode, ModelCode, ProtocolError, Scene};
 use nalgebra::Vector3;
 
-/// The engine model for a requested code; `auto` is the engine default (sd-fts), the
-/// cheapest rung that is exact for a free-space scene of rigid bodies at any separation.
-pub(super) fn model_for(code: ModelCode) -> Model {
+/// The engine model for a requested code. `auto` is sd-fts in free space (the engine
+/// default, accurate for rigid bodies at any separation) and sd-ft in a periodic cell
+/// (the periodic far field is F/T only in this version).
+pub(super) fn model_for(code: ModelCode, periodic: bool) -> Model {
     match code {
+        ModelCode::Auto if periodic => Model::SdFt,
         ModelCode::Auto | ModelCode::SdFts => Model::SdFts,
         ModelCode::RpyFt => Model::RpyFt,
         ModelCode::RpyFts => Model::RpyFts,
@@ -77,6 +80,9 @@ pub(super) fn sd_error(error: SdError) -> ProtocolError {
         SdError::FarFieldNotPositiveDefinite { .. }
         | SdError::BodyResistanceNotPositiveDefinite => ErrorCode::ModelFailure,
         SdError::TooLarge { .. } => ErrorCode::TooLarge,
+        SdError::Periodic(PeriodicError::ImageOverlap { .. }) => ErrorCode::Overlap,
+        SdError::Periodic(_) => ErrorCode::BadHeader,
+        SdError::PeriodicNeedsFt => ErrorCode::Unsupported,
         SdError::StrainNeedsStresslets | SdError::Length { .. } => ErrorCode::Internal,
     };
     ProtocolError::new(code, error.to_string())

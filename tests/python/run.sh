@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Runs the Python host (tests/python/host.py) against a fresh `easd serve`.
+#
+#   EASD_BIN=path/to/easd tests/python/run.sh      (default: target/release/easd)
+#
+# Starts the service under a name of its own (py-PID), runs the host against it, stops
+# the service on every exit path and exits with the host's status. The service logs to
+# stderr.
+set -u
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+bin="${EASD_BIN:-$root/target/release/easd}"
+python="${PYTHON:-python3}"
+name="py-$$"
+
+if [ ! -x "$bin" ]; then
+    echo "run.sh: no easd binary at $bin (build it with cargo build --release -p easd, or set EASD_BIN)" >&2
+    exit 2
+fi
+
+service_pid=""
+host_pid=""
+stop_service() {
+    if [ -n "$host_pid" ]; then
+        kill -TERM "$host_pid" 2>/dev/null
+        wait "$host_pid" 2>/dev/null
+        host_pid=""
+    fi
+    [ -n "$service_pid" ] || return 0
+    kill -TERM "$service_pid" 2>/dev/null
+    # SIGTERM ends the service's WaitSet; give it 5 s, then SIGKILL.
+    for _ in $(seq 50); do
+        kill -0 "$service_pid" 2>/dev/null || break
+        sleep 0.1
+    done
+    if kill -0 "$service_pid" 2>/dev/null; then
+        echo "run.sh: the service ignored SIGTERM for 5 s; killing it" >&2
+        kill -KILL "$service_pid" 2>/dev/null
+    fi
+    wait "$service_pid" 2>/dev/null
+    service_pid=""
+}
+trap stop_service EXIT
+trap 'exit 130' INT
+trap 'exit 143' TERM
+
+"$bin" serve --service "$name" &
+service_pid=$!
+
+# In the background so that a signal to this script interrupts the wait at once.
+EASD_SERVICE_PID="$service_pid" timeout "${EASD_HOST_TIMEOUT:-300}" "$python" "$here/host.py" "$name" &
+host_pid=$!
+wait "$host_pid"
+status=$?
+host_pid=""
+if [ "$status" -eq 124 ]; then
+    echo "run.sh: host.py did not finish within ${EASD_HOST_TIMEOUT:-300} s" >&2
+fi
+stop_service
+exit "$status"

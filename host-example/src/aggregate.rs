@@ -2,14 +2,18 @@
 //! sizes are placed without overlap in a vertical column and settle under gravity; larger
 //! ones fall faster, catch up with smaller ones below, and merge on contact. Each host step
 //! asks the service to `advance` the whole scene by one interval (contacts located in time
-//! and merged there); the host records the number of aggregates, their sizes and speeds.
+//! and merged there); the host records the number of aggregates, their sizes and speeds,
+//! and writes the final state as a checkpoint (`easd_protocol::Checkpoint`, bincode).
 
 use crate::scene::{HostScene, Sphere};
 use crate::service::Service;
 use easd::generate::{dlca, DlcaOptions};
 use easd::random::Rng;
 use easd::render::{line_plot, Line, Scale};
-use easd_protocol::{OnContact, RequestHeader, RequestKind, Status};
+use easd_protocol::{
+    Checkpoint, CheckpointBody, CheckpointSphere, OnContact, RequestHeader, RequestKind, Status,
+    CHECKPOINT_MAGIC,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -228,6 +232,30 @@ pub fn run(args: &AggregateArgs, service: &mut Service) -> Result<AggregateSumma
     write(&args.out.join("sizes.csv"), &sizes_csv)?;
     write(&args.out.join("trajectory.xyz"), &trajectory)?;
     chart(&args.out.join("aggregation.png"), &history)?;
+    let checkpoint = Checkpoint {
+        magic: CHECKPOINT_MAGIC.into(),
+        version: easd_protocol::PROTOCOL_VERSION,
+        radius: a,
+        viscosity: args.viscosity,
+        time,
+        spheres: scene
+            .spheres
+            .iter()
+            .map(|s| CheckpointSphere {
+                id: s.id,
+                body: s.body,
+                position: s.position,
+            })
+            .collect(),
+        bodies: scene
+            .bodies
+            .iter()
+            .map(|&(id, orientation)| CheckpointBody { id, orientation })
+            .collect(),
+    };
+    let bytes = checkpoint.encode().map_err(|e| e.to_string())?;
+    std::fs::write(args.out.join("checkpoint.bin"), bytes)
+        .map_err(|e| format!("cannot write the checkpoint: {e}"))?;
     Ok(AggregateSummary {
         initial: args.aggregates,
         fin: scene.bodies.len(),

@@ -1,0 +1,73 @@
+//! `easd serve` as a real process: a host in this test process is answered over shared
+//! memory exactly as an in-process engine call, and SIGTERM stops the service cleanly.
+
+use easd_protocol::{Client, EntryKind, RequestHeader, RequestKind, Status, WireEntry};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+const RADIUS: f64 = 1e-6;
+
+fn entries() -> Vec<WireEntry> {
+    let sphere = |id: u64, body: u64, x: [f64; 3]| WireEntry {
+        kind: EntryKind::Sphere as u32,
+        id,
+        body,
+        position: x.map(|c| c * RADIUS),
+        force: [0.0, -1e-12, 0.0],
+        ..WireEntry::default()
+    };
+    let body = |id: u64| WireEntry {
+        kind: EntryKind::Body as u32,
+        id,
+        orientation: [1.0, 0.0, 0.0, 0.0],
+        ..WireEntry::default()
+    };
+    vec![
+        sphere(0, 1, [0.0, 0.0, 0.0]),
+        sphere(1, 1, [2.0, 0.0, 0.0]),
+        sphere(2, 2, [1.0, 2.5, 0.3]),
+        body(1),
+        body(2),
+    ]
+}
+
+#[test]
+fn a_served_answer_equals_the_in_process_engine_and_sigterm_stops_the_service() {
+    let name = format!("serve-test-{}", std::process::id());
+    let child = Command::new(env!("CARGO_BIN_EXE_easd"))
+        .args(["serve", "--service", &name])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("easd serve starts");
+    let mut client = Client::connect(&name, Duration::from_secs(30)).expect("connects");
+    let request = RequestHeader::new(RequestKind::Mobility, RADIUS, 1e-3);
+    let scene = entries();
+    let (reply, remote) = client.call_copied(request, &scene, &mut || true).unwrap();
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    let mut local = Vec::new();
+    easd::service::Engine::new().handle(&request, &scene, &mut local);
+    let scale = local
+        .iter()
+        .flat_map(|e| e.velocity)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for (r, l) in remote.iter().zip(&local) {
+        for k in 0..3 {
+            assert!((r.velocity[k] - l.velocity[k]).abs() <= 1e-12 * scale);
+            assert!(
+                (r.angular_velocity[k] - l.angular_velocity[k]).abs() <= 1e-12 * scale / RADIUS
+            );
+        }
+    }
+    drop(client);
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(status.success());
+    let output = child.wait_with_output().expect("the service exits");
+    assert!(output.status.success(), "clean exit on SIGTERM");
+    let summary: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON summary");
+    assert_eq!(summary["stopped_by"], "signal");
+    assert_eq!(summary["requests"], 1);
+}

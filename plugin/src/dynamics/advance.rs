@@ -295,14 +295,18 @@ pub fn advance_observed(
             scene.adaptive_step = Some((h * theta * grow).min(options.dt));
         }
         f0 = end;
-        let merges = run.report.merges;
-        if run.contacts_now(scene)?.is_break() || observer(scene, &f0).is_break() {
-            run.report.stopped = true;
+        let events = run.report.events.len();
+        if run.contacts_now(scene)?.is_break() {
             return Ok(run.finish(scene, start));
         }
-        if run.report.merges != merges {
+        // A merge changes the bodies, a bounce adds contact forces: new velocities.
+        if run.report.events.len() != events {
             prepare(scene, &options.sd)?;
             f0 = run.eval(scene, &poses(scene))?;
+        }
+        if observer(scene, &f0).is_break() {
+            run.report.stopped = true;
+            return Ok(run.finish(scene, start));
         }
     }
     Ok(run.finish(scene, start))

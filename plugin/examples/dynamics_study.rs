@@ -1,0 +1,466 @@
+//! Documented run (not a test): the two-trimer scenes of thesis 8.2, the collision map, the
+//! stability map of every integrator and the time-step error.
+//!
+//! `cargo run --release -p easd --example dynamics_study -- [OUT_DIR] [PART]`
+//! (default `docs/figures`, all parts; PART: scenes, map, stability, dterror). Writes PNG
+//! figures and CSV tables into OUT_DIR and prints the summaries recorded in
+//! `docs/dynamics.md`.
+
+use easd::dynamics::{
+    advance, advance_observed, body_velocities, inclination_deg, AdvanceOptions, ContactEvent,
+    Integrator, OnContact, Scene, TrimerScene,
+};
+use easd::geometry::Configuration;
+use easd::render::{line_plot, Line, Scale};
+use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+type Result<T> = std::result::Result<T, Box<dyn std::error::Error + Send + Sync>>;
+
+/// A sample of a two-trimer run: time, speeds, inclinations (deg), smallest gap.
+type Sample = (f64, [f64; 2], [f64; 2], f64);
+
+/// A contact and the upper trimer's inclination then (`None`: the bodies passed).
+type Hit = Option<(ContactEvent, f64)>;
+
+const COLOURS: [[u8; 3]; 5] = [
+    [200, 30, 30],
+    [30, 90, 200],
+    [20, 150, 60],
+    [230, 140, 0],
+    [140, 40, 160],
+];
+
+fn save(image: &easd::render::Image, path: &Path) -> Result<()> {
+    image.write_png(std::io::BufWriter::new(std::fs::File::create(path)?))?;
+    Ok(())
+}
+
+fn stop(integrator: Integrator, dt: f64) -> AdvanceOptions {
+    AdvanceOptions {
+        integrator,
+        dt,
+        on_contact: OnContact::Stop,
+        ..AdvanceOptions::default()
+    }
+}
+
+fn min_gap(scene: &Scene) -> f64 {
+    let p = scene.world_positions();
+    let b = scene.sphere_body();
+    let mut gap = f64::INFINITY;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            if b[i] != b[j] {
+                gap = gap.min((p[i] - p[j]).norm() - 2.0);
+            }
+        }
+    }
+    gap
+}
+
+/// Speeds, inclinations and gap over time for a thesis 8.2.1 scene.
+fn scenes(out: &Path) -> Result<()> {
+    for (name, scene, t_end) in [
+        ("t", TrimerScene::T { d_min: 1.0 }, 45.0),
+        ("l", TrimerScene::L { d_min: 1.0 }, 45.0),
+        (
+            "inclined",
+            TrimerScene::Inclined {
+                phi_deg: 61.82,
+                d_min: 8.19,
+            },
+            80.0,
+        ),
+    ] {
+        let mut s = scene.build()?;
+        let o = stop(Integrator::Rk4, 0.05);
+        let first = body_velocities(&mut s, &o.sd)?;
+        let mut rows = vec![(
+            0.0,
+            [first[0].v.norm(), first[1].v.norm()],
+            [inclination_deg(&s.bodies[0]), inclination_deg(&s.bodies[1])],
+            min_gap(&s),
+        )];
+        let report = advance_observed(&mut s, t_end, &o, |s, tw| {
+            rows.push((
+                s.time,
+                [tw[0].v.norm(), tw[1].v.norm()],
+                [inclination_deg(&s.bodies[0]), inclination_deg(&s.bodies[1])],
+                min_gap(s),
+            ));
+            ControlFlow::Continue(())
+        })?;
+        let mut csv = String::from("t,speed1,speed2,phi1_deg,phi2_deg,min_gap\n");
+        for (t, v, phi, g) in &rows {
+            csv.push_str(&format!(
+                "{t},{},{},{},{},{g}\n",
+                v[0], v[1], phi[0], phi[1]
+            ));
+        }
+        std::fs::write(out.join(format!("trimers_{name}.csv")), csv)?;
+        let series = |f: &dyn Fn(&Sample) -> f64, c: usize| Line {
+            points: rows.iter().map(|r| (r.0, f(r))).collect(),
+            colour: COLOURS[c],
+            line: true,
+            marker: 0,
+        };
+        let speeds = [series(&|r| r.1[0], 0), series(&|r| r.1[1], 1)];
+        save(
+            &line_plot(&speeds, (Scale::Linear, Scale::Linear), 640, 360),
+            &out.join(format!("trimers_{name}_speed.png")),
+        )?;
+        let angles = [series(&|r| r.2[0], 0), series(&|r| r.2[1], 1)];
+        save(
+            &line_plot(&angles, (Scale::Linear, Scale::Linear), 640, 360),
+            &out.join(format!("trimers_{name}_inclination.png")),
+        )?;
+        let first = rows[0];
+        let extreme = rows
+            .iter()
+            .fold((0.0f64, 0.0f64), |m, r| (m.0.max(r.1[0]), m.1.max(r.1[1])));
+        let closest = rows.iter().map(|r| r.3).fold(f64::INFINITY, f64::min);
+        let last = rows.last().expect("rows");
+        println!(
+            "{name}: start speeds {:.3} {:.3} u0, max {:.3} {:.3}, end {:.3} {:.3}; phi start {:.2} {:.2}, end {:.2} {:.2} deg; min gap {:.3} a; events {}",
+            first.1[0], first.1[1], extreme.0, extreme.1, last.1[0], last.1[1], first.2[0], first.2[1], last.2[0], last.2[1], closest, report.events.len()
+        );
+    }
+    Ok(())
+}
+
+/// Outcome of one collision run: `None` (pass) or the contact and the upper trimer's
+/// inclination then.
+fn collide(dx: f64, dz: f64, dt: f64) -> Result<Hit> {
+    let mut s = TrimerScene::Collision { dx, dz, d_min: 4.0 }.build()?;
+    let report = advance_observed(&mut s, 300.0, &stop(Integrator::Rk4, dt), |s, _| {
+        if s.bodies[1].centre.y < s.bodies[0].centre.y - 6.0 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })?;
+    Ok(report
+        .events
+        .first()
+        .map(|e| (*e, inclination_deg(&s.bodies[1]))))
+}
+
+/// Regime after thesis 8.2.2.5: (a) the lowest sphere of the upper trimer (id 3) touches
+/// first, (b) its middle or top sphere while still inclined, (c) after the settling
+/// direction reversed (inclination below zero).
+fn regime(hit: &Hit) -> usize {
+    match hit {
+        None => 0,
+        Some((_, phi)) if *phi < 0.0 => 3,
+        Some((e, _)) if e.spheres[1] == 3 => 1,
+        Some(_) => 2,
+    }
+}
+
+/// The dx (or dz) at which contact turns into passing, by bisection to 0.005 a.
+fn boundary(along_x: bool, dt: f64) -> Result<f64> {
+    let (mut lo, mut hi) = (0.0, 4.0);
+    let run = |d: f64| {
+        if along_x {
+            collide(d, 0.0, dt)
+        } else {
+            collide(0.0, d, dt)
+        }
+    };
+    while hi - lo > 0.005 {
+        let mid = 0.5 * (lo + hi);
+        if run(mid)?.is_some() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+fn map(out: &Path) -> Result<()> {
+    let n = 13;
+    let step = 0.25;
+    let cells: Vec<(f64, f64)> = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i as f64 * step, j as f64 * step)))
+        .collect();
+    let start = std::time::Instant::now();
+    let results: Vec<(f64, f64, Hit)> = cells
+        .par_iter()
+        .map(|&(dx, dz)| Ok((dx, dz, collide(dx, dz, 0.1)?)))
+        .collect::<Result<_>>()?;
+    let wall = start.elapsed().as_secs_f64();
+    let mut csv = String::from("dx,dz,outcome,t_contact,upper_sphere,lower_sphere,phi_deg\n");
+    let mut lines: Vec<Line> = (0..4)
+        .map(|k| Line {
+            points: Vec::new(),
+            colour: [[170, 170, 170], COLOURS[0], COLOURS[1], COLOURS[2]][k],
+            line: false,
+            marker: 8,
+        })
+        .collect();
+    for (dx, dz, hit) in &results {
+        let r = regime(hit);
+        lines[r].points.push((*dx, *dz));
+        match hit {
+            Some((e, phi)) => csv.push_str(&format!(
+                "{dx},{dz},{},{},{},{},{phi}\n",
+                ["pass", "a", "b", "c"][r],
+                e.t,
+                e.spheres[1],
+                e.spheres[0]
+            )),
+            None => csv.push_str(&format!("{dx},{dz},pass,,,,\n")),
+        }
+    }
+    std::fs::write(out.join("collision_map.csv"), csv)?;
+    save(
+        &line_plot(&lines, (Scale::Linear, Scale::Linear), 560, 520),
+        &out.join("collision_map.png"),
+    )?;
+    let counts: Vec<usize> = lines.iter().map(|l| l.points.len()).collect();
+    println!("collision map: {} runs (dx, dz in 0..{:.2} step {step}) in {wall:.1} s on {} threads; pass/a/b/c = {counts:?}", results.len(), (n - 1) as f64 * step, rayon::current_num_threads());
+    let (bx, bz) = (boundary(true, 0.1)?, boundary(false, 0.1)?);
+    println!(
+        "collision boundary at dt 0.1: dx = {bx:.3} a (eta_x = dx^2/(2a)^2 = {:.3}), dz = {bz:.3} a (eta_z = dz^2/(4a)^2 = {:.3})",
+        bx * bx / 4.0,
+        bz * bz / 16.0
+    );
+    let bx05 = boundary(true, 0.05)?;
+    println!("collision boundary at dt 0.05: dx = {bx05:.3} a");
+    Ok(())
+}
+
+/// Gap sequence of the head-on collision set-up started at surface gap `g0`, fixed steps
+/// `h`, 12 steps: stable when it takes them without shortening, error or growth of the
+/// gap (the exact gap decreases monotonically on approach).
+fn stable_near_contact(integrator: Integrator, g0: f64, h: f64) -> bool {
+    let Ok(mut s) = (TrimerScene::Collision {
+        dx: 0.0,
+        dz: 0.0,
+        d_min: g0,
+    })
+    .build() else {
+        return false;
+    };
+    let o = AdvanceOptions {
+        contact_distance: 1e-12,
+        tolerance: f64::INFINITY,
+        ..stop(integrator, h)
+    };
+    let mut gaps = vec![min_gap(&s)];
+    let result = advance_observed(&mut s, 12.0 * h, &o, |s, _| {
+        gaps.push(min_gap(s));
+        ControlFlow::Continue(())
+    });
+    match result {
+        Ok(r) => r.shortened_steps == 0 && gaps.windows(2).all(|w| w[1] <= w[0] * (1.0 + 1e-9)),
+        Err(_) => false,
+    }
+}
+
+/// Distance of an orientation from the settled one, blind to turns about gravity (a
+/// neutral direction): the change of the vertical components of two body axes.
+fn tilt_error(q: &UnitQuaternion<f64>, target: &UnitQuaternion<f64>) -> f64 {
+    [Vector3::x(), Vector3::z()]
+        .iter()
+        .map(|e| ((q * e).y - (target * e).y).abs())
+        .sum()
+}
+
+/// A bent trimer relaxing to its settled orientation under `force` per sphere, 40 fixed
+/// steps: stable when its distance from the settled orientation never grows by more than
+/// 0.02 between steps and ends no larger than it started (an unstable explicit step
+/// overshoots with growing amplitude).
+fn stable_rotation(
+    integrator: Integrator,
+    force: f64,
+    h: f64,
+    target: &UnitQuaternion<f64>,
+) -> bool {
+    let mut s = bent_trimer(force);
+    let o = AdvanceOptions {
+        tolerance: f64::INFINITY,
+        ..stop(integrator, h)
+    };
+    let mut errors = vec![tilt_error(&s.bodies[0].orientation, target)];
+    let r = advance_observed(&mut s, 40.0 * h, &o, |s, _| {
+        errors.push(tilt_error(&s.bodies[0].orientation, target));
+        ControlFlow::Continue(())
+    });
+    r.is_ok() && errors.windows(2).all(|w| w[1] <= w[0] + 0.02) && errors.last() <= errors.first()
+}
+
+fn bent_trimer(force: f64) -> Scene {
+    let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.6);
+    let p = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(2.0, 0.0, 0.0),
+        Vector3::new(2.0, 2.0, 0.0),
+    ]
+    .map(|p| q * p)
+    .to_vec();
+    let mut s =
+        Scene::from_configuration(&Configuration::single_body(p).expect("valid")).expect("valid");
+    s.force_per_sphere *= force;
+    s
+}
+
+/// Largest `h` in `[1e-4, 20]` with `stable(h)`, by bisection in `log h` (to 2%).
+fn largest_stable(stable: impl Fn(f64) -> bool) -> f64 {
+    let (mut lo, mut hi) = (1e-4f64.ln(), 20f64.ln());
+    if !stable(lo.exp()) {
+        return 1e-4;
+    }
+    if stable(hi.exp()) {
+        return 20.0;
+    }
+    while hi - lo > 0.02 {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid.exp()) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo.exp()
+}
+
+fn stability(out: &Path) -> Result<()> {
+    let gaps = [0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0];
+    let mut csv = String::from("integrator,min_gap,h_max\n");
+    let mut lines = Vec::new();
+    for (k, integrator) in Integrator::ALL.into_iter().enumerate() {
+        let h: Vec<f64> = gaps
+            .par_iter()
+            .map(|&g| largest_stable(|h| stable_near_contact(integrator, g, h)))
+            .collect();
+        for (g, h) in gaps.iter().zip(&h) {
+            csv.push_str(&format!("{integrator},{g},{h}\n"));
+        }
+        println!(
+            "stability vs gap, {integrator}: {}",
+            gaps.iter()
+                .zip(&h)
+                .map(|(g, h)| format!("g {g}: {h:.3}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        lines.push(Line {
+            points: gaps.iter().copied().zip(h).collect(),
+            colour: COLOURS[k],
+            line: true,
+            marker: 3,
+        });
+    }
+    std::fs::write(out.join("stability_gap.csv"), csv)?;
+    save(
+        &line_plot(&lines, (Scale::Log, Scale::Log), 640, 420),
+        &out.join("stability_gap.png"),
+    )?;
+
+    let forces = [0.3, 1.0, 3.0, 10.0, 30.0];
+    let mut csv = String::from("integrator,force,rotation_rate,h_max\n");
+    let mut lines = Vec::new();
+    for (k, integrator) in Integrator::ALL.into_iter().enumerate() {
+        let rows: Vec<(f64, f64)> = forces
+            .par_iter()
+            .map(|&f| {
+                let mut settled = bent_trimer(f);
+                advance(&mut settled, 400.0 / f, &stop(Integrator::Rk4, 0.02 / f))
+                    .expect("reference");
+                let target = settled.bodies[0].orientation;
+                let mut s = bent_trimer(f);
+                let rate = body_velocities(&mut s, &stop(integrator, 1.0).sd).expect("velocities")
+                    [0]
+                .w
+                .norm();
+                (
+                    rate,
+                    largest_stable(|h| stable_rotation(integrator, f, h, &target)),
+                )
+            })
+            .collect();
+        for (f, (rate, h)) in forces.iter().zip(&rows) {
+            csv.push_str(&format!("{integrator},{f},{rate},{h}\n"));
+        }
+        println!(
+            "stability vs rotation rate, {integrator}: {}",
+            rows.iter()
+                .map(|(r, h)| format!("|W| {r:.3}: h {h:.3} (h|W| {:.2})", h * r))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        lines.push(Line {
+            points: rows,
+            colour: COLOURS[k],
+            line: true,
+            marker: 3,
+        });
+    }
+    std::fs::write(out.join("stability_rotation.csv"), csv)?;
+    save(
+        &line_plot(&lines, (Scale::Log, Scale::Log), 640, 420),
+        &out.join("stability_rotation.png"),
+    )?;
+    Ok(())
+}
+
+/// Relative velocity error over the T-configuration run at dt = 0.05 and 0.1 against RK4
+/// at dt = 0.005 (thesis A.6, Fig. A.2: 2.2% and 4.2%).
+fn dterror() -> Result<()> {
+    let speeds = |integrator: Integrator, dt: f64| -> Result<Vec<(f64, f64)>> {
+        let mut s = TrimerScene::T { d_min: 1.0 }.build()?;
+        let mut v = Vec::new();
+        let o = AdvanceOptions {
+            tolerance: f64::INFINITY,
+            ..stop(integrator, dt)
+        };
+        // Sample every 1 a/u0 by advancing in unit chunks.
+        for _ in 0..40 {
+            advance(&mut s, 1.0, &o)?;
+            let tw = body_velocities(&mut s, &o.sd)?;
+            v.push((tw[0].v.norm(), tw[1].v.norm()));
+        }
+        Ok(v)
+    };
+    let reference = speeds(Integrator::Rk4, 0.005)?;
+    for integrator in Integrator::ALL {
+        let mut line =
+            format!("time-step error (T scene, speeds, max over t <= 40), {integrator}:");
+        for dt in [0.05, 0.1] {
+            let v = speeds(integrator, dt)?;
+            let e = v
+                .iter()
+                .zip(&reference)
+                .map(|(a, b)| ((a.0 - b.0) / b.0).abs().max(((a.1 - b.1) / b.1).abs()))
+                .fold(0.0, f64::max);
+            line.push_str(&format!(" dt {dt}: {:.2e}", e));
+        }
+        println!("{line}");
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let out = PathBuf::from(args.get(1).map_or("docs/figures", String::as_str));
+    let part = args.get(2).map_or("all", String::as_str);
+    std::fs::create_dir_all(&out)?;
+    if matches!(part, "all" | "scenes") {
+        scenes(&out)?;
+    }
+    if matches!(part, "all" | "map") {
+        map(&out)?;
+    }
+    if matches!(part, "all" | "stability") {
+        stability(&out)?;
+    }
+    if matches!(part, "all" | "dterror") {
+        dterror()?;
+    }
+    Ok(())
+}

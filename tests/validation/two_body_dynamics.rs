@@ -4,7 +4,7 @@
 
 use easd::dynamics::{
     advance, AdvanceOptions, ContactOutcome, DynamicsError, Integrator, OnContact, Scene,
-    DEFAULT_CONTACT_DISTANCE,
+    TrimerScene, DEFAULT_CONTACT_DISTANCE,
 };
 use easd::geometry::Configuration;
 use easd::stokesian::{Model, NearFieldOptions, SdOptions};
@@ -298,4 +298,36 @@ proptest! {
             prop_assert!(e.gap > 0.0 && e.gap <= DEFAULT_CONTACT_DISTANCE);
         }
     }
+}
+
+#[test]
+fn a_step_far_beyond_the_stability_limit_is_shortened_not_taken() {
+    // Head-on at gap 0.002 a: lubrication closes the gap at a rate of about 2.8 per a/u0
+    // (docs/dynamics.md, stability map), so Euler steps of 2 a/u0 would overshoot into
+    // overlap. The engine must shorten them and stop at the located contact instead.
+    let mut s = TrimerScene::Collision {
+        dx: 0.0,
+        dz: 0.0,
+        d_min: 0.002,
+    }
+    .build()
+    .unwrap();
+    let report = advance(&mut s, 20.0, &options(Integrator::Euler, 2.0)).unwrap();
+    assert!(report.shortened_steps > 0, "{report:?}");
+    assert_eq!(report.events.len(), 1);
+    assert!(report.min_gap > 0.0);
+    s.validate().unwrap();
+}
+
+#[test]
+fn non_finite_velocities_are_an_error_and_leave_the_state_alone() {
+    // A force per sphere of 1e308 sums to an infinite body force: the mobility problem
+    // returns non-finite velocities, which must be reported, not integrated.
+    let mut s = encounter(0.5, 0.0);
+    s.force_per_sphere = Vector3::new(0.0, -1e308, 0.0);
+    let before = s.world_positions();
+    let err = advance(&mut s, 1.0, &options(Integrator::Rk4, 0.1)).unwrap_err();
+    assert!(matches!(err, DynamicsError::NotFinite { .. }), "{err}");
+    assert_eq!(s.world_positions(), before);
+    assert_eq!(s.time, 0.0);
 }

@@ -2,7 +2,8 @@
 //! stability map of every integrator and the time-step error.
 //!
 //! `cargo run --release -p easd --example dynamics_study -- [OUT_DIR] [PART]`
-//! (default `docs/figures`, all parts; PART: scenes, map, stability, dterror). Writes PNG
+//! (default `docs/figures`, all parts; PART: scenes, map, stability, dterror, dlca,
+//! regimes). Writes PNG
 //! figures and CSV tables into OUT_DIR and prints the summaries recorded in
 //! `docs/dynamics.md`.
 
@@ -409,6 +410,97 @@ fn stability(out: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Thesis Fig. 8.1: a DLCA aggregate of 32 spheres released in three orientations settles
+/// at one terminal speed (rung 1, RK4, dt 0.1, window of 40 a/u0 in time).
+fn dlca_orientations(out: &Path) -> Result<()> {
+    let body = easd::generate::dlca(32, 9, &easd::generate::DlcaOptions::default())?;
+    let mut lines = Vec::new();
+    let mut csv = String::from("orientation,t,speed\n");
+    for (k, (axis, angle)) in [
+        (Vector3::x(), 0.0),
+        (Vector3::z(), 1.2),
+        (Vector3::new(1.0, 1.0, 0.0), 2.5),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let q = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
+        let rotated: Vec<_> = body.iter().map(|p| q * p).collect();
+        let options = easd::dynamics::SettleOptions {
+            dt: 0.1,
+            t_end: 400.0,
+            window_time: Some(40.0),
+            ..Default::default()
+        };
+        let summary = easd::dynamics::settle(&Configuration::single_body(rotated)?, &options)?;
+        for s in &summary.samples {
+            csv.push_str(&format!("{k},{},{}\n", s.t, s.velocity.norm()));
+        }
+        println!(
+            "DLCA-32 orientation {k}: start speed {:.4}, terminal {:.4} u0, stationary at {:?}",
+            summary.samples[0].velocity.norm(),
+            summary.terminal_speed,
+            summary.t_stationary
+        );
+        lines.push(Line {
+            points: summary
+                .samples
+                .iter()
+                .map(|s| (s.t, s.velocity.norm()))
+                .collect(),
+            colour: COLOURS[k],
+            line: true,
+            marker: 0,
+        });
+    }
+    std::fs::write(out.join("dlca32_orientations.csv"), csv)?;
+    save(
+        &line_plot(&lines, (Scale::Linear, Scale::Linear), 640, 360),
+        &out.join("dlca32_orientations.png"),
+    )?;
+    Ok(())
+}
+
+/// Thesis Fig. 8.21: inclination of the upper trimer at contact against `dx` (dz = 0).
+fn regimes(out: &Path) -> Result<()> {
+    let dxs: Vec<f64> = (0..=40).map(|k| k as f64 * 0.05).collect();
+    let hits: Vec<(f64, Hit)> = dxs
+        .par_iter()
+        .map(|&dx| Ok((dx, collide(dx, 0.0, 0.1)?)))
+        .collect::<Result<_>>()?;
+    let mut csv = String::from("dx,regime,phi_deg,t_contact\n");
+    let mut lines: Vec<Line> = (0..3)
+        .map(|k| Line {
+            points: Vec::new(),
+            colour: COLOURS[k],
+            line: false,
+            marker: 4,
+        })
+        .collect();
+    let mut summary = Vec::new();
+    for (dx, hit) in &hits {
+        let r = regime(hit);
+        if let Some((e, phi)) = hit {
+            lines[r - 1].points.push((*dx, *phi));
+            csv.push_str(&format!(
+                "{dx},{},{phi},{}\n",
+                ["pass", "a", "b", "c"][r],
+                e.t
+            ));
+        } else {
+            csv.push_str(&format!("{dx},pass,,\n"));
+        }
+        summary.push(format!("{dx:.2}:{}", ["-", "a", "b", "c"][r]));
+    }
+    std::fs::write(out.join("collision_regimes.csv"), csv)?;
+    save(
+        &line_plot(&lines, (Scale::Linear, Scale::Linear), 640, 360),
+        &out.join("collision_regimes.png"),
+    )?;
+    println!("regimes along dx (dz = 0): {}", summary.join(" "));
+    Ok(())
+}
+
 /// Relative velocity error over the T-configuration run at dt = 0.05 and 0.1 against RK4
 /// at dt = 0.005 (thesis A.6, Fig. A.2: 2.2% and 4.2%).
 fn dterror() -> Result<()> {
@@ -461,6 +553,12 @@ fn main() -> Result<()> {
     }
     if matches!(part, "all" | "dterror") {
         dterror()?;
+    }
+    if matches!(part, "all" | "dlca") {
+        dlca_orientations(&out)?;
+    }
+    if matches!(part, "all" | "regimes") {
+        regimes(&out)?;
     }
     Ok(())
 }

@@ -219,7 +219,10 @@ fn a_contact_that_does_not_stick_is_reported_once_and_never_overlaps() {
     assert_eq!(report.events.len(), 1, "{report:?}");
     assert_eq!(report.events[0].outcome, ContactOutcome::Bounced);
     assert_eq!(s.bodies.len(), 2);
-    assert!(report.min_gap > 0.0);
+    assert!(
+        report.min_gap > 0.5 * DEFAULT_CONTACT_DISTANCE,
+        "{report:?}"
+    );
     s.validate().unwrap();
 }
 
@@ -241,7 +244,12 @@ fn without_lubrication_contact_forces_keep_a_non_sticking_pair_apart() {
     };
     let report = advance(&mut s, 30.0, &o).unwrap();
     assert_eq!(report.events[0].outcome, ContactOutcome::Bounced);
-    assert!(report.min_gap > 0.0, "{report:?}");
+    // Held at the contact distance (half of it allowed for the integration error of
+    // sliding along curved surfaces).
+    assert!(
+        report.min_gap > 0.5 * DEFAULT_CONTACT_DISTANCE,
+        "{report:?}"
+    );
     s.validate().unwrap();
 }
 

@@ -20,7 +20,7 @@
 //! separate or merge the bodies), `Merge` draws whether the contact sticks (probability
 //! `p`): if so, the two bodies become one rigid body ([`ContactOutcome::Merged`]); if not
 //! ([`ContactOutcome::Bounced`]), the pair goes on as two bodies, touching like hard
-//! spheres: while its gap is at most `delta`, normal contact forces (the least that stop
+//! spheres: while its gap is below `2 delta`, normal contact forces (the least that stop
 //! it approaching) act at its closest spheres, so it may slide, roll and separate but not
 //! close further; it is not reported again until its gap has reopened beyond `2 delta`.
 //! Steps that would still make it overlap are shortened, and if none avoids it
@@ -35,15 +35,14 @@ use super::history::History;
 use super::integrators::Integrator;
 use super::lie::{Pose, Twist};
 use super::merge::{merge_bodies, sticks};
+use super::options::{validate, AdvanceOptions, OnContact};
+use super::report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 use super::scene::Scene;
 use super::steppers::{adams, bs32, cf4, euler, Eval, Step};
 use super::velocities::{poses, prepare, twists_at};
 use crate::geometry::GeometryError;
-use crate::stokesian::{SdError, SdOptions};
+use crate::stokesian::SdError;
 use std::ops::ControlFlow;
-
-/// Default contact distance (thesis 8.2.1): 0.04% of a sphere diameter, in units of `a`.
-pub const DEFAULT_CONTACT_DISTANCE: f64 = 0.0008;
 
 /// Precision of a located contact in time, as a fraction of the step: the contact search
 /// brackets the crossing of the contact distance to this width (30 bisections).
@@ -54,176 +53,6 @@ const MIN_FRACTION: f64 = 1e-12;
 
 /// Step fractions at which the Hermite interpolant is checked between a step's ends.
 const INTERIOR: [f64; 3] = [0.25, 0.5, 0.75];
-
-/// What happens when two bodies come into contact.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum OnContact {
-    /// End the call at the contact and report it.
-    Stop,
-    /// Merge the two bodies into one rigid body with this probability (drawn
-    /// reproducibly from `seed`, see the module doc); otherwise let them go on.
-    Merge {
-        /// Sticking probability `p` in `[0, 1]`.
-        sticking_probability: f64,
-        /// Seed of the draws.
-        seed: u64,
-    },
-}
-
-/// How to advance a scene.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AdvanceOptions {
-    /// The integrator.
-    pub integrator: Integrator,
-    /// Time step, `a/u0` (for `bs32`: the first and largest step).
-    pub dt: f64,
-    /// The hydrodynamic model (default `sd-fts`).
-    pub sd: SdOptions,
-    /// Contact distance `delta`, units of `a` (default [`DEFAULT_CONTACT_DISTANCE`]).
-    pub contact_distance: f64,
-    /// What a contact does.
-    pub on_contact: OnContact,
-    /// For `bs32`: the largest local error of a step, as a sphere displacement in `a`.
-    pub tolerance: f64,
-}
-
-impl Default for AdvanceOptions {
-    fn default() -> Self {
-        Self {
-            integrator: Integrator::Rk4,
-            dt: 0.1,
-            sd: SdOptions::default(),
-            contact_distance: DEFAULT_CONTACT_DISTANCE,
-            on_contact: OnContact::Merge {
-                sticking_probability: 1.0,
-                seed: 0,
-            },
-            tolerance: 1e-6,
-        }
-    }
-}
-
-/// What became of a contact.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ContactOutcome {
-    /// The call stopped at it ([`OnContact::Stop`]).
-    Stopped,
-    /// The bodies merged.
-    Merged,
-    /// The contact did not stick; the bodies go on separately.
-    Bounced,
-}
-
-/// A located contact.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContactEvent {
-    /// Scene time of the contact, `a/u0`.
-    pub t: f64,
-    /// Labels of the two bodies (before any merge).
-    pub bodies: [i64; 2],
-    /// Ids of the closest spheres, one of each body.
-    pub spheres: [usize; 2],
-    /// Their surface gap, units of `a`: at most `delta`, and below it only by the gap's
-    /// change over [`LOCATE_TOLERANCE`] of a step for a located contact.
-    pub gap: f64,
-    /// What followed.
-    pub outcome: ContactOutcome,
-}
-
-/// What a call to [`advance`] did.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct AdvanceReport {
-    /// Simulated time advanced by this call, `a/u0` (the requested duration unless a
-    /// contact stopped it); the scene's absolute time is [`Scene::time`].
-    pub t_reached: f64,
-    /// Accepted steps (shortened ones included).
-    pub steps: usize,
-    /// Steps shortened to end at a contact or to avoid an overlap.
-    pub shortened_steps: usize,
-    /// Steps rejected by the adaptive error control.
-    pub rejected_steps: usize,
-    /// Velocity evaluations (each one a mobility problem, or a rung-1 product).
-    pub evaluations: usize,
-    /// Contacts, in time order.
-    pub events: Vec<ContactEvent>,
-    /// Merges performed.
-    pub merges: usize,
-    /// Smallest surface gap between different bodies over the accepted states (infinite
-    /// for one body).
-    pub min_gap: f64,
-    /// True when a contact (with [`OnContact::Stop`]) or the observer ended the call early.
-    pub stopped: bool,
-}
-
-/// Why [`advance`] failed. The scene is left at its last accepted state.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum DynamicsError {
-    /// The scene's arrays are inconsistent (lengths, indices, labels, quaternion norms).
-    #[error("invalid scene: {0}")]
-    Input(String),
-    /// An option is out of range.
-    #[error("invalid option: {0}")]
-    Options(String),
-    /// The spheres do not form a valid configuration (overlap, non-finite values).
-    #[error(transparent)]
-    Geometry(#[from] GeometryError),
-    /// The hydrodynamics failed, e.g. the body resistance is not positive definite.
-    #[error(transparent)]
-    Sd(#[from] SdError),
-    /// A velocity became non-finite (an unstable step or a degenerate resistance).
-    #[error("non-finite body velocities at t = {t}")]
-    NotFinite {
-        /// Scene time of the failed evaluation.
-        t: f64,
-    },
-    /// No shortening of a step avoided an overlap of two bodies that may not merge.
-    #[error("bodies {bodies:?} cannot avoid overlapping at t = {t} (gap {gap:e} a); use a model with lubrication or let them merge")]
-    Overlap {
-        /// Scene time of the last accepted state.
-        t: f64,
-        /// Labels of the bodies.
-        bodies: [i64; 2],
-        /// Their current gap, units of `a`.
-        gap: f64,
-    },
-    /// The adaptive step fell below `MIN_FRACTION * dt`: the error control cannot be met.
-    #[error("the adaptive step fell to {h:e} at t = {t}; loosen the tolerance")]
-    StepUnderflow {
-        /// Scene time.
-        t: f64,
-        /// The rejected step.
-        h: f64,
-    },
-}
-
-fn validate(duration: f64, o: &AdvanceOptions) -> Result<(), DynamicsError> {
-    let bad = |what: String| Err(DynamicsError::Options(what));
-    if !(duration.is_finite() && duration >= 0.0) {
-        return bad(format!("duration must be finite and >= 0, got {duration}"));
-    }
-    if !(o.dt.is_finite() && o.dt > 0.0) {
-        return bad(format!("dt must be finite and > 0, got {}", o.dt));
-    }
-    if !(o.contact_distance.is_finite() && o.contact_distance > 0.0) {
-        return bad(format!(
-            "contact distance must be finite and > 0, got {}",
-            o.contact_distance
-        ));
-    }
-    if o.tolerance.is_nan() || o.tolerance <= 0.0 {
-        return bad(format!("tolerance must be > 0, got {}", o.tolerance));
-    }
-    if let OnContact::Merge {
-        sticking_probability: p,
-        ..
-    } = o.on_contact
-    {
-        if !(0.0..=1.0).contains(&p) {
-            return bad(format!("sticking probability must be in [0, 1], got {p}"));
-        }
-    }
-    Ok(())
-}
 
 /// Advances `scene` by `duration` (see the module doc); returns what happened.
 pub fn advance(

@@ -27,19 +27,20 @@ mod history;
 mod integrators;
 mod lie;
 mod merge;
+mod options;
+mod report;
 mod scene;
 mod settling;
 mod steppers;
 mod trimers;
 mod velocities;
 
-pub use advance::{
-    advance, advance_observed, AdvanceOptions, AdvanceReport, ContactEvent, ContactOutcome,
-    DynamicsError, OnContact, DEFAULT_CONTACT_DISTANCE, LOCATE_TOLERANCE,
-};
+pub use advance::{advance, advance_observed, LOCATE_TOLERANCE};
 pub use body_frame::BodyFrameMobility;
 pub use integrators::{Integrator, UnknownIntegrator};
 pub use lie::{Pose, Twist};
+pub use options::{AdvanceOptions, OnContact, DEFAULT_CONTACT_DISTANCE};
+pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{settle, SettleError, SettleOptions, SettleSample, SettleSummary};
 pub use trimers::{inclination_deg, linear_trimer, TrimerScene};

@@ -6,8 +6,8 @@
 //! orientation as unit quaternion). The reference point `x_b` is the caller's choice; the
 //! hydrodynamics works about the centroid and converts (see [`super::velocities`]).
 
-use super::advance::DynamicsError;
 use super::history::History;
+use super::report::DynamicsError;
 use super::velocities::Rung1Cache;
 use crate::geometry::{Configuration, GeometryError};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};

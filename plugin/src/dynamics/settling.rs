@@ -4,9 +4,11 @@
 //! less than 1% over the last 200 steps, or, with a window in simulated time (the
 //! criterion for adaptive steps), over the last `window_time`.
 
-use super::advance::{advance_observed, AdvanceOptions, DynamicsError};
+use super::advance::advance_observed;
 use super::integrators::Integrator;
 use super::lie::Twist;
+use super::options::AdvanceOptions;
+use super::report::DynamicsError;
 use super::scene::Scene;
 use super::velocities::body_velocities;
 use crate::geometry::Configuration;

@@ -4,9 +4,9 @@
 //! `eval(poses)` gives every body's [`Twist`]; `k1` is its value at the start, already
 //! known to the caller (the previous step's end).
 
-use super::advance::DynamicsError;
 use super::integrators::Integrator;
 use super::lie::{dexp_inv, exp, log, Pose, Twist};
+use super::report::DynamicsError;
 use nalgebra::Vector3;
 use std::collections::VecDeque;
 

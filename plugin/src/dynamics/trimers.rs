@@ -11,7 +11,7 @@
 //! - Collision set-up (8.2.2.2, Fig. 8.14): aggregate 2 vertical above aggregate 1, offset
 //!   by `dx`, `dz`, its lowest sphere `d_min` above the top of aggregate 1 (thesis: 4 a0).
 
-use super::advance::DynamicsError;
+use super::report::DynamicsError;
 use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
 use nalgebra::Vector3;

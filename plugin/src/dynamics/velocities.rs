@@ -11,9 +11,9 @@
 //! contact forces at their closest spheres, the least forces that do so (a linear
 //! complementarity problem on the mobility; see `constraint_correction`).
 
-use super::advance::DynamicsError;
 use super::body_frame::BodyFrameMobility;
 use super::lie::{Pose, Twist};
+use super::report::DynamicsError;
 use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
 use crate::stokesian::{SdError, SdOptions, StokesianSystem};
@@ -147,8 +147,8 @@ fn full_twists(
         .collect())
 }
 
-/// For every pair of spheres of a bounced body pair (see [`super::advance`]) at or within
-/// the contact distance, the row `J` with `J xi` = the normal separation rate
+/// For every pair of spheres of a bounced body pair (see [`super::advance`]) closer than
+/// twice the contact distance (the zone in which the pair stays bounced), the row `J` with `J xi` = the normal separation rate
 /// `n . (u_j - u_i)` (`u = V + W x (p - c)`, `n` from sphere `i` to sphere `j`).
 fn contact_rows(
     scene: &Scene,
@@ -168,7 +168,7 @@ fn contact_rows(
     if bounced.is_empty() {
         return rows;
     }
-    for (i, j) in config.pairs_within(2.0 + contact_distance) {
+    for (i, j) in config.pairs_within(2.0 + 2.0 * contact_distance) {
         let (a, b) = (body_of[i], body_of[j]);
         if !bounced.contains(&(a, b)) && !bounced.contains(&(b, a)) {
             continue;
@@ -228,7 +228,7 @@ pub fn body_velocities(scene: &mut Scene, sd: &SdOptions) -> Result<Vec<Twist>, 
         scene,
         &poses(scene),
         sd,
-        super::advance::DEFAULT_CONTACT_DISTANCE,
+        super::options::DEFAULT_CONTACT_DISTANCE,
     )
 }
 

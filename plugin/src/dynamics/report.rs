@@ -1,0 +1,98 @@
+//! What [`advance`](super::advance()) reports: located contacts, counts of steps and evaluations, and
+//! the errors that end a call.
+
+use crate::geometry::GeometryError;
+use crate::stokesian::SdError;
+
+/// What became of a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactOutcome {
+    /// The call stopped at it ([`OnContact::Stop`](super::OnContact::Stop)).
+    Stopped,
+    /// The bodies merged.
+    Merged,
+    /// The contact did not stick; the bodies go on separately.
+    Bounced,
+}
+
+/// A located contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    /// Scene time of the contact, `a/u0`.
+    pub t: f64,
+    /// Labels of the two bodies (before any merge).
+    pub bodies: [i64; 2],
+    /// Ids of the closest spheres, one of each body.
+    pub spheres: [usize; 2],
+    /// Their surface gap, units of `a`: at most `delta`, and below it only by the gap's
+    /// change over [`LOCATE_TOLERANCE`](super::LOCATE_TOLERANCE) of a step for a located contact.
+    pub gap: f64,
+    /// What followed.
+    pub outcome: ContactOutcome,
+}
+
+/// What a call to [`advance`](super::advance()) did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AdvanceReport {
+    /// Simulated time advanced by this call, `a/u0` (the requested duration unless a
+    /// contact stopped it); the scene's absolute time is [`Scene::time`](super::Scene::time).
+    pub t_reached: f64,
+    /// Accepted steps (shortened ones included).
+    pub steps: usize,
+    /// Steps shortened to end at a contact or to avoid an overlap.
+    pub shortened_steps: usize,
+    /// Steps rejected by the adaptive error control.
+    pub rejected_steps: usize,
+    /// Velocity evaluations (each one a mobility problem, or a rung-1 product).
+    pub evaluations: usize,
+    /// Contacts, in time order.
+    pub events: Vec<ContactEvent>,
+    /// Merges performed.
+    pub merges: usize,
+    /// Smallest surface gap between different bodies over the accepted states (infinite
+    /// for one body).
+    pub min_gap: f64,
+    /// True when a contact (with [`OnContact::Stop`](super::OnContact::Stop)) or the observer ended the call early.
+    pub stopped: bool,
+}
+
+/// Why [`advance`](super::advance()) failed. The scene is left at its last accepted state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DynamicsError {
+    /// The scene's arrays are inconsistent (lengths, indices, labels, quaternion norms).
+    #[error("invalid scene: {0}")]
+    Input(String),
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    Options(String),
+    /// The spheres do not form a valid configuration (overlap, non-finite values).
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// The hydrodynamics failed, e.g. the body resistance is not positive definite.
+    #[error(transparent)]
+    Sd(#[from] SdError),
+    /// A velocity became non-finite (an unstable step or a degenerate resistance).
+    #[error("non-finite body velocities at t = {t}")]
+    NotFinite {
+        /// Scene time of the failed evaluation.
+        t: f64,
+    },
+    /// No shortening of a step avoided an overlap of two bodies that may not merge.
+    #[error("bodies {bodies:?} cannot avoid overlapping at t = {t} (gap {gap:e} a); use a model with lubrication or let them merge")]
+    Overlap {
+        /// Scene time of the last accepted state.
+        t: f64,
+        /// Labels of the bodies.
+        bodies: [i64; 2],
+        /// Their current gap, units of `a`.
+        gap: f64,
+    },
+    /// The adaptive step fell below `MIN_FRACTION * dt`: the error control cannot be met.
+    #[error("the adaptive step fell to {h:e} at t = {t}; loosen the tolerance")]
+    StepUnderflow {
+        /// Scene time.
+        t: f64,
+        /// The rejected step.
+        h: f64,
+    },
+}

@@ -8,9 +8,11 @@
 //! After every step the engine checks the gaps at the step's end and at three interior
 //! points of a cubic Hermite interpolant of every sphere's path; if any falls below
 //! `delta`, or a stage of the step overlapped, the step fraction `theta` at which the
-//! closest gap first reaches `delta` is found by bisection, re-integrating the step from its
-//! start each time (RK4 for the Adams methods, the method itself otherwise), to
-//! [`LOCATE_TOLERANCE`] of the step; the state just past the crossing is the contact state.
+//! closest gap first reaches `delta` is found by safeguarded regula falsi (Illinois) and
+//! bisection, re-integrating the step from its start each time (RK4 for the Adams methods,
+//! the method itself otherwise), until the gap is within [`CONTACT_PRECISION`] of `delta`
+//! below it (or the bracket is [`LOCATE_TOLERANCE`] of the step wide); that state is the
+//! contact state.
 //! A contact is therefore never stepped over, and an accepted state never overlaps. A step
 //! that overlaps without a contact (a stage of a too-large step in stiff lubrication, or a
 //! bounced pair) is shortened to its last clear fraction.
@@ -44,9 +46,12 @@ use crate::geometry::GeometryError;
 use crate::stokesian::SdError;
 use std::ops::ControlFlow;
 
-/// Precision of a located contact in time, as a fraction of the step: the contact search
-/// brackets the crossing of the contact distance to this width (30 bisections).
+/// Narrowest bracket of the contact search, as a fraction of the step (30 bisections).
 pub const LOCATE_TOLERANCE: f64 = 1e-9;
+
+/// A located contact's gap lies within this fraction of the contact distance below it
+/// (unless the bracket reached [`LOCATE_TOLERANCE`] first).
+pub const CONTACT_PRECISION: f64 = 1e-7;
 
 /// Smallest adaptive step, relative to `dt`.
 const MIN_FRACTION: f64 = 1e-12;
@@ -328,11 +333,26 @@ impl Run<'_> {
         self.locate(scene, f0, h, crossed_at).map(Some)
     }
 
-    /// Bisection on the step fraction between the clear start (`theta = 0`) and `hi`, where
-    /// the step is not clear, to [`LOCATE_TOLERANCE`]: ends at the first state with an
-    /// active gap at or below the contact distance (a contact), or, when the state just
-    /// past the boundary overlaps (a bounced pair closing, or a stage of a too-large step
-    /// overlapping), at the last clear state (a shortened step).
+    /// Smallest gap of an active pair at poses `p`, minus the contact distance.
+    fn active_excess(&self, scene: &Scene, p: &[Pose]) -> f64 {
+        snapshot(scene, p)
+            .pair_gaps(&radii(scene), f64::INFINITY)
+            .iter()
+            .filter(|g| active(scene, g))
+            .map(|g| g.gap)
+            .fold(f64::INFINITY, f64::min)
+            - self.o.contact_distance
+    }
+
+    /// Root search on the step fraction between the clear start (`theta = 0`) and `hi`,
+    /// where the step is not clear: the Illinois variant of regula falsi on
+    /// `f(theta) = min active gap - delta` while both ends have a value (Dowell & Jarratt
+    /// 1971, BIT 11:168), bisection while the upper end overlaps (no gap to interpolate).
+    /// Ends at the first state with an active gap at or below the contact distance and
+    /// within [`CONTACT_PRECISION`] of it (a contact), or when the bracket is narrower than
+    /// [`LOCATE_TOLERANCE`]: at the contact state if one was found, else, when the state
+    /// just past the boundary overlaps (a bounced pair closing, or a stage of a too-large
+    /// step overlapping), at the last clear state (a shortened step).
     fn locate(
         &mut self,
         scene: &Scene,
@@ -341,12 +361,39 @@ impl Run<'_> {
         mut hi: f64,
     ) -> Result<Accepted, DynamicsError> {
         let (mut lo, mut clear, mut contact) = (0.0, None, None);
+        let mut f_lo = self.active_excess(scene, &poses(scene));
+        let mut f_hi: Option<f64> = None;
+        let mut last_side = 0;
+        let precision = CONTACT_PRECISION * self.o.contact_distance;
         while hi - lo > LOCATE_TOLERANCE {
-            let mid = 0.5 * (lo + hi);
+            let mid = match f_hi {
+                Some(fh) if f_lo.is_finite() && f_lo > fh => {
+                    let w = hi - lo;
+                    (lo + w * f_lo / (f_lo - fh)).clamp(lo + 0.01 * w, hi - 0.01 * w)
+                }
+                _ => 0.5 * (lo + hi),
+            };
             match self.trial(scene, f0, h, mid)? {
-                Trial::Clear(s, e) => (lo, clear) = (mid, Some((s, e, mid))),
-                Trial::Contact(s, e) => (hi, contact) = (mid, Some((s, e, mid))),
-                _ => (hi, contact) = (mid, None),
+                Trial::Clear(s, e) => {
+                    f_lo = self.active_excess(scene, &s.poses);
+                    if last_side == -1 {
+                        f_hi = f_hi.map(|f| 0.5 * f);
+                    }
+                    last_side = -1;
+                    (lo, clear) = (mid, Some((s, e, mid)));
+                }
+                Trial::Contact(s, e) => {
+                    let f = self.active_excess(scene, &s.poses);
+                    if last_side == 1 {
+                        f_lo *= 0.5;
+                    }
+                    last_side = 1;
+                    (hi, f_hi, contact) = (mid, Some(f), Some((s, e, mid)));
+                    if f >= -precision {
+                        break;
+                    }
+                }
+                _ => (hi, f_hi, contact, last_side) = (mid, None, None, 0),
             }
         }
         if let Some(found) = contact.or(clear) {

@@ -35,7 +35,7 @@ mod steppers;
 mod trimers;
 mod velocities;
 
-pub use advance::{advance, advance_observed, LOCATE_TOLERANCE};
+pub use advance::{advance, advance_observed, CONTACT_PRECISION, LOCATE_TOLERANCE};
 pub use body_frame::BodyFrameMobility;
 pub use integrators::{Integrator, UnknownIntegrator};
 pub use lie::{Pose, Twist};

@@ -25,7 +25,8 @@ pub struct ContactEvent {
     /// Ids of the closest spheres, one of each body.
     pub spheres: [usize; 2],
     /// Their surface gap, units of `a`: at most `delta`, and below it only by the gap's
-    /// change over [`LOCATE_TOLERANCE`](super::LOCATE_TOLERANCE) of a step for a located contact.
+    /// change over [`LOCATE_TOLERANCE`](super::LOCATE_TOLERANCE) of a step for a located contact
+    /// (typically within [`CONTACT_PRECISION`](super::CONTACT_PRECISION) of `delta`).
     pub gap: f64,
     /// What followed.
     pub outcome: ContactOutcome,

@@ -29,16 +29,21 @@ fn main() {
     println!("| case | steps | time | per step |\n|---|---|---|---|");
     let one = Scene::from_configuration(&Configuration::single_body(body.clone()).expect("valid"))
         .expect("scene");
+    let setup = best_of(repeats, || {
+        let mut s = one.clone();
+        advance(&mut s, 0.0, &rk4).expect("advance")
+    });
     let steps = 1000;
     let t = best_of(repeats, || {
         let mut s = one.clone();
         advance(&mut s, steps as f64 * rk4.dt, &rk4).expect("advance")
     });
+    let rung1_step = (t - setup) / steps as f64;
     println!(
-        "| DLCA-128 settling, RK4, rung 1 (one SD evaluation) | {steps} | {t:.3} s | {:.3} ms |",
-        1e3 * t / steps as f64
+        "| DLCA-128 settling, RK4, rung 1 (one SD evaluation: {:.1} ms) | {steps} | {t:.3} s | {:.1} us |",
+        1e3 * setup,
+        1e6 * rung1_step
     );
-    let rung1_step = t / steps as f64;
     let mut positions = body.clone();
     positions.push(Vector3::new(1e4, 0.0, 0.0));
     let mut labels = vec![0i64; body.len()];

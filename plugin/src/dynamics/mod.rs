@@ -15,7 +15,11 @@
 //! ```
 //!
 //! and reads the new poses from [`Scene::bodies`] (`centre`, `orientation`; the spheres at
-//! [`Scene::world_positions`], ids at [`Scene::sphere_ids`]). One body uses rung 1 (exact,
+//! [`Scene::world_positions`], ids at [`Scene::sphere_ids`]). A host with its own body
+//! labels and sphere ids writes them into [`Body::label`] and [`Body::sphere_ids`] after
+//! construction (labels must stay unique; `advance` checks). Poses may be edited between
+//! calls: the cached rung-1 mobility and Adams history are used only while they provably
+//! match the scene. One body uses rung 1 (exact,
 //! `O(1)` a step); several use the full mobility problem of the chosen model at every
 //! evaluation. Contacts are located in time and stopped at or merged (see [`advance`]'s
 //! module doc, in `advance.rs`).

@@ -339,3 +339,24 @@ fn non_finite_velocities_are_an_error_and_leave_the_state_alone() {
     assert_eq!(s.world_positions(), before);
     assert_eq!(s.time, 0.0);
 }
+
+#[test]
+fn a_host_stepping_call_by_call_gets_the_same_trajectory() {
+    // The Adams history lives in the scene: 20 calls of one step each reproduce one call
+    // of 20 steps (to rounding of the accumulated time, 1e-12 a), so a host keeps the
+    // multistep order. (Adaptive steps are cut at call boundaries instead.)
+    for integrator in [Integrator::Ab2, Integrator::Ab4] {
+        let o = AdvanceOptions {
+            tolerance: 1e-6,
+            ..options(integrator, 0.2)
+        };
+        let mut once = encounter(2.5, 0.5);
+        advance(&mut once, 4.0, &o).unwrap();
+        let mut stepped = encounter(2.5, 0.5);
+        while stepped.time < 4.0 - 1e-9 {
+            advance(&mut stepped, 0.2, &o).unwrap();
+        }
+        let d = max_distance(&once.world_positions(), &stepped.world_positions());
+        assert!(d < 1e-12, "{integrator}: {d:e}");
+    }
+}

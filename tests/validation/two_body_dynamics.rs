@@ -4,7 +4,7 @@
 
 use easd::dynamics::{
     advance, AdvanceOptions, ContactOutcome, DynamicsError, Integrator, OnContact, Scene,
-    DEFAULT_CONTACT_DISTANCE,
+    TrimerScene, DEFAULT_CONTACT_DISTANCE,
 };
 use easd::geometry::Configuration;
 use easd::stokesian::{Model, NearFieldOptions, SdOptions};
@@ -219,7 +219,10 @@ fn a_contact_that_does_not_stick_is_reported_once_and_never_overlaps() {
     assert_eq!(report.events.len(), 1, "{report:?}");
     assert_eq!(report.events[0].outcome, ContactOutcome::Bounced);
     assert_eq!(s.bodies.len(), 2);
-    assert!(report.min_gap > 0.0);
+    assert!(
+        report.min_gap > 0.5 * DEFAULT_CONTACT_DISTANCE,
+        "{report:?}"
+    );
     s.validate().unwrap();
 }
 
@@ -241,7 +244,12 @@ fn without_lubrication_contact_forces_keep_a_non_sticking_pair_apart() {
     };
     let report = advance(&mut s, 30.0, &o).unwrap();
     assert_eq!(report.events[0].outcome, ContactOutcome::Bounced);
-    assert!(report.min_gap > 0.0, "{report:?}");
+    // Held at the contact distance (half of it allowed for the integration error of
+    // sliding along curved surfaces).
+    assert!(
+        report.min_gap > 0.5 * DEFAULT_CONTACT_DISTANCE,
+        "{report:?}"
+    );
     s.validate().unwrap();
 }
 
@@ -297,5 +305,58 @@ proptest! {
         for e in &report.events {
             prop_assert!(e.gap > 0.0 && e.gap <= DEFAULT_CONTACT_DISTANCE);
         }
+    }
+}
+
+#[test]
+fn a_step_far_beyond_the_stability_limit_is_shortened_not_taken() {
+    // Head-on at gap 0.002 a: lubrication closes the gap at a rate of about 2.8 per a/u0
+    // (docs/dynamics.md, stability map), so Euler steps of 2 a/u0 would overshoot into
+    // overlap. The engine must shorten them and stop at the located contact instead.
+    let mut s = TrimerScene::Collision {
+        dx: 0.0,
+        dz: 0.0,
+        d_min: 0.002,
+    }
+    .build()
+    .unwrap();
+    let report = advance(&mut s, 20.0, &options(Integrator::Euler, 2.0)).unwrap();
+    assert!(report.shortened_steps > 0, "{report:?}");
+    assert_eq!(report.events.len(), 1);
+    assert!(report.min_gap > 0.0);
+    s.validate().unwrap();
+}
+
+#[test]
+fn non_finite_velocities_are_an_error_and_leave_the_state_alone() {
+    // A force per sphere of 1e308 sums to an infinite body force: the mobility problem
+    // returns non-finite velocities, which must be reported, not integrated.
+    let mut s = encounter(0.5, 0.0);
+    s.force_per_sphere = Vector3::new(0.0, -1e308, 0.0);
+    let before = s.world_positions();
+    let err = advance(&mut s, 1.0, &options(Integrator::Rk4, 0.1)).unwrap_err();
+    assert!(matches!(err, DynamicsError::NotFinite { .. }), "{err}");
+    assert_eq!(s.world_positions(), before);
+    assert_eq!(s.time, 0.0);
+}
+
+#[test]
+fn a_host_stepping_call_by_call_gets_the_same_trajectory() {
+    // The Adams history lives in the scene: 20 calls of one step each reproduce one call
+    // of 20 steps (to rounding of the accumulated time, 1e-12 a), so a host keeps the
+    // multistep order. (Adaptive steps are cut at call boundaries instead.)
+    for integrator in [Integrator::Ab2, Integrator::Ab4] {
+        let o = AdvanceOptions {
+            tolerance: 1e-6,
+            ..options(integrator, 0.2)
+        };
+        let mut once = encounter(2.5, 0.5);
+        advance(&mut once, 4.0, &o).unwrap();
+        let mut stepped = encounter(2.5, 0.5);
+        while stepped.time < 4.0 - 1e-9 {
+            advance(&mut stepped, 0.2, &o).unwrap();
+        }
+        let d = max_distance(&once.world_positions(), &stepped.world_positions());
+        assert!(d < 1e-12, "{integrator}: {d:e}");
     }
 }

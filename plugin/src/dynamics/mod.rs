@@ -15,7 +15,11 @@
 //! ```
 //!
 //! and reads the new poses from [`Scene::bodies`] (`centre`, `orientation`; the spheres at
-//! [`Scene::world_positions`], ids at [`Scene::sphere_ids`]). One body uses rung 1 (exact,
+//! [`Scene::world_positions`], ids at [`Scene::sphere_ids`]). A host with its own body
+//! labels and sphere ids writes them into [`Body::label`] and [`Body::sphere_ids`] after
+//! construction (labels must stay unique; `advance` checks). Poses may be edited between
+//! calls: the cached rung-1 mobility and Adams history are used only while they provably
+//! match the scene. One body uses rung 1 (exact,
 //! `O(1)` a step); several use the full mobility problem of the chosen model at every
 //! evaluation. Contacts are located in time and stopped at or merged (see [`advance`]'s
 //! module doc, in `advance.rs`).
@@ -27,19 +31,20 @@ mod history;
 mod integrators;
 mod lie;
 mod merge;
+mod options;
+mod report;
 mod scene;
 mod settling;
 mod steppers;
 mod trimers;
 mod velocities;
 
-pub use advance::{
-    advance, advance_observed, AdvanceOptions, AdvanceReport, ContactEvent, ContactOutcome,
-    DynamicsError, OnContact, DEFAULT_CONTACT_DISTANCE, LOCATE_TOLERANCE,
-};
+pub use advance::{advance, advance_observed, CONTACT_PRECISION, LOCATE_TOLERANCE};
 pub use body_frame::BodyFrameMobility;
 pub use integrators::{Integrator, UnknownIntegrator};
 pub use lie::{Pose, Twist};
+pub use options::{AdvanceOptions, OnContact, DEFAULT_CONTACT_DISTANCE};
+pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{settle, SettleError, SettleOptions, SettleSample, SettleSummary};
 pub use trimers::{inclination_deg, linear_trimer, TrimerScene};

@@ -108,6 +108,12 @@ pub fn validate_header(header: &RequestHeader) -> Result<RequestKind, ProtocolEr
             ),
         ));
     }
+    if header.reserved.iter().any(|&r| r != 0) {
+        return Err(ProtocolError::new(
+            BadHeader,
+            "reserved header fields must be zero (they may get a meaning in a later version)",
+        ));
+    }
     RequestKind::from_wire(header.kind).ok_or_else(|| {
         ProtocolError::new(UnknownKind, format!("unknown request kind {}", header.kind))
     })
@@ -235,6 +241,15 @@ pub fn validate_scene(
                 format!(
                     "entry {index} (id {}) has a NaN or infinite value",
                     entry.id
+                ),
+            ));
+        }
+        if entry.flags != 0 {
+            return Err(ProtocolError::new(
+                BadHeader,
+                format!(
+                    "entry {index} (id {}) has flags {}; reserved, must be 0",
+                    entry.id, entry.flags
                 ),
             ));
         }

@@ -46,6 +46,14 @@ fn each_bad_input_has_its_own_code() {
     bad_radius.radius = -1.0;
     refused(&mut h, bad_radius, &good, ErrorCode::BadHeader);
 
+    let mut reserved = mobility;
+    reserved.reserved[2] = 1;
+    refused(&mut h, reserved, &good, ErrorCode::BadHeader);
+
+    let mut flagged = good.clone();
+    flagged[0].flags = 4;
+    refused(&mut h, mobility, &flagged, ErrorCode::BadHeader);
+
     let mut bad_model = mobility;
     bad_model.model = 77;
     refused(&mut h, bad_model, &good, ErrorCode::BadHeader);

@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::best_of;
+use common::{best_of, peak_memory_mib};
 
 use easd::periodic::{
     choose_parameters, conjugate_gradients, random_suspension, EwaldSum, PeriodicCell,
@@ -23,15 +23,6 @@ use std::process::Command;
 
 const PHI: f64 = 0.1;
 const TOLERANCE: f64 = 1e-6;
-
-fn peak_memory_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
 
 fn scene(n: usize) -> (PeriodicCell, Vec<nalgebra::Vector3<f64>>, Vec<f64>) {
     let side = (n as f64 * 4.0 * std::f64::consts::PI / 3.0 / PHI).cbrt();

@@ -10,21 +10,12 @@
 
 mod common;
 
-use common::best_of;
+use common::{best_of, peak_memory_mib};
 
 use easd::geometry::{random_cluster, Configuration};
 use easd::mobility::{grand_mobility, Truncation};
 use easd::stokesian::{FarField, Model, SdOptions, StokesianSystem};
 use std::process::Command;
-
-fn peak_memory_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
 
 /// Child: time one case and print `seconds peak_mib`.
 fn child(case: &str, n: usize, repeats: usize) {

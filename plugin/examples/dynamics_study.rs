@@ -48,20 +48,6 @@ fn stop(integrator: Integrator, dt: f64) -> AdvanceOptions {
     }
 }
 
-fn min_gap(scene: &Scene) -> f64 {
-    let p = scene.world_positions();
-    let b = scene.sphere_body();
-    let mut gap = f64::INFINITY;
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            if b[i] != b[j] {
-                gap = gap.min((p[i] - p[j]).norm() - 2.0);
-            }
-        }
-    }
-    gap
-}
-
 /// Speeds, inclinations and gap over time for a thesis 8.2.1 scene.
 fn scenes(out: &Path) -> Result<()> {
     for (name, scene, t_end) in [
@@ -83,14 +69,14 @@ fn scenes(out: &Path) -> Result<()> {
             0.0,
             [first[0].v.norm(), first[1].v.norm()],
             [inclination_deg(&s.bodies[0]), inclination_deg(&s.bodies[1])],
-            min_gap(&s),
+            s.min_gap(),
         )];
         let report = advance_observed(&mut s, t_end, &o, |s, tw| {
             rows.push((
                 s.time,
                 [tw[0].v.norm(), tw[1].v.norm()],
                 [inclination_deg(&s.bodies[0]), inclination_deg(&s.bodies[1])],
-                min_gap(s),
+                s.min_gap(),
             ));
             ControlFlow::Continue(())
         })?;
@@ -252,9 +238,9 @@ fn stable_near_contact(integrator: Integrator, g0: f64, h: f64) -> bool {
         tolerance: f64::INFINITY,
         ..stop(integrator, h)
     };
-    let mut gaps = vec![min_gap(&s)];
+    let mut gaps = vec![s.min_gap()];
     let result = advance_observed(&mut s, 12.0 * h, &o, |s, _| {
-        gaps.push(min_gap(s));
+        gaps.push(s.min_gap());
         ControlFlow::Continue(())
     });
     match result {

@@ -197,21 +197,6 @@ impl Progress {
     }
 }
 
-/// Smallest surface gap between spheres of different bodies (infinite for one body).
-fn min_gap(scene: &Scene) -> f64 {
-    let p = scene.world_positions();
-    let body = scene.sphere_body();
-    let mut gap = f64::INFINITY;
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            if body[i] != body[j] {
-                gap = gap.min((p[i] - p[j]).norm() - 2.0);
-            }
-        }
-    }
-    gap
-}
-
 fn event_json(e: &ContactEvent) -> Value {
     json!({
         "t": e.t,
@@ -267,7 +252,7 @@ pub(super) fn collide_command(args: &CollideArgs) -> Result<String, CliError> {
             ));
         }
         if args.csv.is_some() {
-            let gap = min_gap(scene);
+            let gap = scene.min_gap();
             for (body, twist) in scene.bodies.iter().zip(twists) {
                 let q = body.orientation.quaternion();
                 let values = [scene.time, body.label as f64]
@@ -294,7 +279,7 @@ pub(super) fn collide_command(args: &CollideArgs) -> Result<String, CliError> {
         if step % args.every == 0 {
             record(scene, twists);
         }
-        progress.update(scene.time, min_gap(scene));
+        progress.update(scene.time, scene.min_gap());
         // Passed: the upper body's centre 6 a below the lower one's, no contact left.
         passed =
             scene.bodies.len() == 2 && scene.bodies[1].centre.y < scene.bodies[0].centre.y - 6.0;

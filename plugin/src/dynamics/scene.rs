@@ -185,6 +185,22 @@ impl Scene {
         self.bodies.iter().flat_map(Body::world_positions).collect()
     }
 
+    /// Smallest surface gap `|x_i - x_j| - 2` between spheres of different bodies, units
+    /// of `a` (infinite for one body); all pairs, for reporting rather than stepping.
+    pub fn min_gap(&self) -> f64 {
+        let p = self.world_positions();
+        let body = self.sphere_body();
+        let mut gap = f64::INFINITY;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                if body[i] != body[j] {
+                    gap = gap.min((p[i] - p[j]).norm() - 2.0);
+                }
+            }
+        }
+        gap
+    }
+
     /// Body index (position in [`Scene::bodies`]) of every sphere, body after body.
     pub fn sphere_body(&self) -> Vec<usize> {
         self.bodies

@@ -183,6 +183,11 @@ impl Client {
             if last_check.elapsed() >= LIVENESS_PERIOD {
                 last_check = Instant::now();
                 if !alive() || !self.service_alive(&pending) {
+                    // The service drops a request right after answering it: an answer
+                    // that arrived since the last look is still there to take.
+                    if let Some(response) = pending.receive().map_err(transport)? {
+                        return Ok(read(response.user_header(), response.payload()));
+                    }
                     return Err(ClientError::Disconnected { request_id });
                 }
             }

@@ -183,6 +183,7 @@ fn run(cli: &Cli) -> Result<String, String> {
                 "sizes.csv",
                 "trajectory.xyz",
                 "aggregation.png",
+                "checkpoint.bin",
             ]
             .map(|f| args.out.join(f).display().to_string());
             json!({

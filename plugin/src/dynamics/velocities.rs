@@ -47,8 +47,15 @@ impl Rung1Cache {
 }
 
 /// Refreshes the scene's rung-1 cache: built for a one-body scene (kept while the body's
-/// geometry and the model are unchanged), dropped otherwise.
+/// geometry and the model are unchanged), dropped otherwise. Refuses periodic boundaries:
+/// rung 1 is exact only in free space (a cell breaks rotation invariance) and contacts
+/// are tracked without minimum images.
 pub(crate) fn prepare(scene: &mut Scene, sd: &SdOptions) -> Result<(), DynamicsError> {
+    if sd.boundary != crate::stokesian::Boundary::Free {
+        return Err(DynamicsError::Options(
+            "time stepping is free-space only in this version (periodic cells need minimum-image contacts)".into(),
+        ));
+    }
     match scene.bodies.as_slice() {
         [body] => {
             if !scene.rung1.as_ref().is_some_and(|c| c.is_for(body, sd)) {
@@ -236,6 +243,24 @@ pub fn body_velocities(scene: &mut Scene, sd: &SdOptions) -> Result<Vec<Twist>, 
 mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
+
+    #[test]
+    fn periodic_boundaries_are_refused_not_stepped() {
+        let mut scene =
+            Scene::from_configuration(&Configuration::single_body(vec![Vector3::zeros()]).unwrap())
+                .unwrap();
+        let sd = SdOptions {
+            boundary: crate::stokesian::Boundary::Periodic {
+                cell: crate::periodic::PeriodicCell::cubic(10.0).unwrap(),
+                tolerance: 1e-8,
+            },
+            ..SdOptions::default()
+        };
+        assert!(matches!(
+            body_velocities(&mut scene, &sd),
+            Err(DynamicsError::Options(_))
+        ));
+    }
 
     #[test]
     fn rung_one_and_the_full_problem_agree_for_an_off_centre_reference_point() {

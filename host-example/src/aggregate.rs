@@ -167,7 +167,9 @@ pub fn run(args: &AggregateArgs, service: &mut Service) -> Result<AggregateSumma
     );
     let mut sizes_csv = String::from("time_s,body,size,speed_m_s\n");
     let mut trajectory = String::new();
-    let (mut time, mut merges, mut steps) = (0.0, 0usize, 0u64);
+    let (mut time, mut steps) = (0.0, 0u64);
+    // Every merge removes one body.
+    let merges = |scene: &HostScene| args.aggregates - scene.bodies.len();
     let start = Instant::now();
     let mut history: Vec<(f64, usize, usize)> = Vec::new();
     let mut speeds: Vec<f64> = vec![0.0; scene.bodies.len()];
@@ -177,7 +179,7 @@ pub fn run(args: &AggregateArgs, service: &mut Service) -> Result<AggregateSumma
             &speeds,
             time,
             time_unit,
-            merges,
+            merges(&scene),
             start,
             &mut csv,
             &mut sizes_csv,
@@ -214,8 +216,6 @@ pub fn run(args: &AggregateArgs, service: &mut Service) -> Result<AggregateSumma
                     reply.message_text()
                 ));
             }
-            merges += reply.contacts().iter().filter(|c| c.merged == 1).count()
-                + reply.events_dropped as usize;
             time += reply.time_reached;
             speeds = entries
                 .iter()
@@ -260,7 +260,7 @@ pub fn run(args: &AggregateArgs, service: &mut Service) -> Result<AggregateSumma
         initial: args.aggregates,
         fin: scene.bodies.len(),
         spheres: (n_spheres, scene.spheres.len()),
-        merges,
+        merges: merges(&scene),
         time,
         steps,
     })

@@ -95,6 +95,13 @@ pub struct Scene {
     pub body_torque: Vec<[f64; 3]>,
 }
 
+/// A code field decoded by `from_wire`, or `BadHeader` naming the field.
+fn known<T>(name: &str, value: u32, from_wire: fn(u32) -> Option<T>) -> Result<T, ProtocolError> {
+    from_wire(value).ok_or_else(|| {
+        ProtocolError::new(ErrorCode::BadHeader, format!("unknown {name} code {value}"))
+    })
+}
+
 /// Checks the header alone: version, kind, scales and option codes.
 pub fn validate_header(header: &RequestHeader) -> Result<RequestKind, ProtocolError> {
     use ErrorCode::*;
@@ -150,22 +157,14 @@ pub fn validate_scene(
             Ok(value)
         }
     };
-    let code = |name: &str, value: u32, known: Option<()>| -> Result<(), ProtocolError> {
-        known.ok_or_else(|| ProtocolError::new(BadHeader, format!("unknown {name} code {value}")))
-    };
     let scales = Scales {
         radius: positive("radius", header.radius)?,
         viscosity: positive("viscosity", header.viscosity)?,
     };
-    let model = ModelCode::from_wire(header.model);
-    code("model", header.model, model.map(|_| ()))?;
-    let boundary = BoundaryCode::from_wire(header.boundary);
-    code("boundary", header.boundary, boundary.map(|_| ()))?;
-    let integrator = IntegratorCode::from_wire(header.integrator);
-    code("integrator", header.integrator, integrator.map(|_| ()))?;
-    let on_contact = OnContact::from_wire(header.on_contact);
-    code("on_contact", header.on_contact, on_contact.map(|_| ()))?;
-    let boundary = boundary.unwrap_or(BoundaryCode::Free);
+    let model = known("model", header.model, ModelCode::from_wire)?;
+    let boundary = known("boundary", header.boundary, BoundaryCode::from_wire)?;
+    let integrator = known("integrator", header.integrator, IntegratorCode::from_wire)?;
+    let on_contact = known("on_contact", header.on_contact, OnContact::from_wire)?;
     let box_length = match boundary {
         BoundaryCode::Free => 0.0,
         BoundaryCode::Periodic => scales.length_in(positive("box_length", header.box_length)?),
@@ -188,8 +187,8 @@ pub fn validate_scene(
         },
         sticking_probability,
         seed: header.seed,
-        integrator: integrator.unwrap_or(IntegratorCode::Default),
-        on_contact: on_contact.unwrap_or(OnContact::Stop),
+        integrator,
+        on_contact,
     };
 
     if entries.len() > MAX_ENTRIES {
@@ -203,7 +202,7 @@ pub fn validate_scene(
     }
     let mut scene = Scene {
         kind,
-        model: model.unwrap_or(ModelCode::Auto),
+        model,
         boundary,
         box_length,
         scales,

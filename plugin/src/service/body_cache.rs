@@ -3,7 +3,8 @@
 //!
 //! A body is recognised by content: its sphere offsets from the centroid, rotated back by
 //! the body's orientation `Q` (`d_i = Q^T (x_i - c)`), quantised to `2^-34` radii
-//! (6e-11; host rotations carry rounding of about 1e-13) and hashed with the model. Loads
+//! (6e-11; host rotations carry rounding of about 1e-13); the quantised offsets and the
+//! model are the key itself, so two different bodies can never share an entry. Loads
 //! are rotated into the body frame, solved there and rotated back:
 //! `xi = G M_b G^T f`, `f_i = Q f'_i`, exact for a body alone in free space.
 
@@ -13,18 +14,19 @@ use crate::geometry::Configuration;
 use crate::stokesian::{Model, SdOptions, StokesianSystem};
 use easd_protocol::ProtocolError;
 use nalgebra::Vector3;
-use std::collections::hash_map::DefaultHasher;
 use std::collections::HashMap;
-use std::hash::{Hash, Hasher};
 use std::sync::Arc;
 
 /// Bodies kept; the cache is emptied when full (hosts cycle through few geometries).
 const CAPACITY: usize = 64;
 
-/// Body-frame Stokesian systems by geometry hash.
+/// A body's model and quantised body-frame offsets.
+type GeometryKey = (Model, Vec<[i64; 3]>);
+
+/// Body-frame Stokesian systems by geometry.
 #[derive(Default)]
 pub(super) struct BodyCache {
-    systems: HashMap<u64, Arc<StokesianSystem>>,
+    systems: HashMap<GeometryKey, Arc<StokesianSystem>>,
 }
 
 impl BodyCache {
@@ -90,15 +92,13 @@ impl BodyCache {
     }
 }
 
-fn geometry_key(offsets: &[Vector3<f64>], model: Model) -> u64 {
-    let mut hasher = DefaultHasher::new();
-    model.name().hash(&mut hasher);
-    for d in offsets {
-        for c in d.iter() {
-            ((c * (1u64 << 34) as f64).round() as i64).hash(&mut hasher);
-        }
-    }
-    hasher.finish()
+fn geometry_key(offsets: &[Vector3<f64>], model: Model) -> GeometryKey {
+    let quantum = (1u64 << 34) as f64;
+    let key = offsets
+        .iter()
+        .map(|d| std::array::from_fn(|k| (d[k] * quantum).round() as i64))
+        .collect();
+    (model, key)
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@
 
 use super::advance::advance_scene;
 use super::body_cache::BodyCache;
-use super::scene_loads::{body_loads, map_geometry_error, model_for, sd_error};
+use super::scene_loads::{external_loads, map_geometry_error, model_for, per_body, sd_error};
 use crate::dynamics::{settle, SettleOptions};
 use crate::geometry::Configuration;
 use crate::periodic::PeriodicCell;
@@ -144,12 +144,7 @@ impl Engine {
                 write_entries(&scene, &config, entries, &none, out);
             }
             RequestKind::Mobility => {
-                let (force, torque) = body_loads(&scene, &config);
-                let external: Vec<f64> = force
-                    .iter()
-                    .zip(&torque)
-                    .flat_map(|(f, t)| f.iter().chain(t.iter()).copied().collect::<Vec<_>>())
-                    .collect();
+                let external = external_loads(&scene, &config);
                 let solution = if config.n_bodies() == 1 && !periodic {
                     self.cache
                         .mobility(&config, &scene.orientation[0], &external, model)?
@@ -166,12 +161,7 @@ impl Engine {
                 write_entries(&scene, &config, entries, &solution, out);
             }
             RequestKind::Resistance => {
-                let xi: Vec<f64> = scene
-                    .body_velocity
-                    .iter()
-                    .zip(&scene.body_angular_velocity)
-                    .flat_map(|(v, w)| v.iter().chain(w.iter()).copied().collect::<Vec<_>>())
-                    .collect();
+                let xi = per_body(&scene.body_velocity, &scene.body_angular_velocity);
                 let system = system(&config, &options, header)?;
                 let loads = system.sphere_loads(&xi, &[0.0; 5]).map_err(sd_error)?;
                 let solution = Solution {
@@ -250,10 +240,11 @@ fn characterise(
     let mut settled = scene.orientation.clone();
     let mut steps = 0u64;
     let mut time = 0.0f64;
-    for b in 0..n_bodies {
-        let members: Vec<usize> = (0..config.len())
-            .filter(|&s| scene.sphere_body[s] == b)
-            .collect();
+    let mut spheres_of = vec![Vec::new(); n_bodies];
+    for (s, &b) in scene.sphere_body.iter().enumerate() {
+        spheres_of[b].push(s);
+    }
+    for (b, members) in spheres_of.iter().enumerate() {
         let f = Vector3::from(scene.sphere_force[members[0]]);
         let equal = members
             .iter()

@@ -21,26 +21,30 @@ pub(super) fn model_for(code: ModelCode, periodic: bool) -> Model {
     }
 }
 
-/// External force and torque on each body about its centroid (engine units):
-/// `F_b = F_body + sum_i F_i`, `T_b = T_body + sum_i (T_i + (x_i - c_b) x F_i)`.
-pub(super) fn body_loads(
-    scene: &Scene,
-    config: &Configuration,
-) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+/// External force and torque on each body about its centroid, `[F, T]` per body (engine
+/// units): `F_b = F_body + sum_i F_i`, `T_b = T_body + sum_i (T_i + (x_i - c_b) x F_i)`.
+pub(super) fn external_loads(scene: &Scene, config: &Configuration) -> Vec<f64> {
+    let mut loads = per_body(&scene.body_force, &scene.body_torque);
     let centres = config.body_centres();
-    let mut force: Vec<Vector3<f64>> = scene.body_force.iter().map(|f| Vector3::from(*f)).collect();
-    let mut torque: Vec<Vector3<f64>> = scene
-        .body_torque
-        .iter()
-        .map(|t| Vector3::from(*t))
-        .collect();
     for (s, &b) in scene.sphere_body.iter().enumerate() {
         let f = Vector3::from(scene.sphere_force[s]);
         let arm = config.positions()[s] - centres[b];
-        force[b] += f;
-        torque[b] += Vector3::from(scene.sphere_torque[s]) + arm.cross(&f);
+        let t = Vector3::from(scene.sphere_torque[s]) + arm.cross(&f);
+        for k in 0..3 {
+            loads[6 * b + k] += f[k];
+            loads[6 * b + 3 + k] += t[k];
+        }
     }
-    (force, torque)
+    loads
+}
+
+/// Two 3-vectors per body stacked as six numbers per body (`[F, T]` or `[V, W]`).
+pub(super) fn per_body(first: &[[f64; 3]], second: &[[f64; 3]]) -> Vec<f64> {
+    first
+        .iter()
+        .zip(second)
+        .flat_map(|(a, b)| a.iter().chain(b).copied())
+        .collect()
 }
 
 /// A geometry error, with sphere indices replaced by the host's sphere ids and gaps in m.

@@ -19,7 +19,7 @@ pub enum Lubrication {
 }
 
 /// A named model; see `docs/physics.md` for equations, sources and expected errors.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Model {
     /// Rotne-Prager-Yamakawa force/torque mobility, inverted.
     RpyFt,

@@ -39,9 +39,9 @@ struct WaveTerm {
 /// The Ewald sum of the periodic F/T mobility in one cell with fixed parameters.
 #[derive(Debug, Clone)]
 pub struct EwaldSum {
-    cell: PeriodicCell,
-    parameters: EwaldParameters,
-    lattice: Vec<Vector3<f64>>,
+    pub(super) cell: PeriodicCell,
+    pub(super) parameters: EwaldParameters,
+    pub(super) lattice: Vec<Vector3<f64>>,
     waves: Vec<WaveTerm>,
 }
 
@@ -85,6 +85,11 @@ impl EwaldSum {
             lattice_vectors: self.lattice.len(),
             wave_vectors: self.waves.len(),
         }
+    }
+
+    /// The wave vectors summed (half space).
+    pub(super) fn wave_vectors(&self) -> impl Iterator<Item = &Vector3<f64>> {
+        self.waves.iter().map(|w| &w.k)
     }
 
     /// Real-space part of the block for the minimum-image displacement `r` (`self_block`:

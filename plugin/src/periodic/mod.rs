@@ -1,16 +1,20 @@
 //! Periodic boundaries: the Rotne-Prager-Yamakawa grand mobility of spheres in an
 //! orthorhombic periodic cell by Ewald summation (Hasimoto 1959; Beenakker 1986, J. Chem.
-//! Phys. 85:1581), force/torque truncation, with error-controlled parameters.
+//! Phys. 85:1581), in the force/torque and force/torque/stresslet truncations, with
+//! error-controlled parameters.
 //!
 //! - [`PeriodicCell`]: the cell, minimum images, overlap and body-unwrapping checks.
 //! - [`kernels`]: the split real- and wave-space blocks (derivation in its documentation).
+//! - [`kernels_fts`]: the same for the stresslet/strain blocks (F/T/S).
 //! - [`parameters`]: `xi`, `r_c`, `k_c` for a tolerance, with the error estimate.
-//! - [`EwaldSum`]: the dense periodic mobility.
+//! - [`EwaldSum`]: the dense periodic mobility, F/T ([`EwaldSum::dense_ft`]) and F/T/S
+//!   ([`EwaldSum::dense_fts`]).
 //! - [`PeriodicOperator`]: the same matrix-free, real space by cell lists and wave space by
 //!   spectral Ewald ([`pme`], FFT), `O(N log N)`; [`conjugate_gradients`] solves with it.
 //!
 //! Conventions are those of [`crate::mobility`] (units `a = 1`, `6 pi eta = 1`, `V = M F`
-//! with `V = (U, Omega)` relative to the ambient flow and `F = (-F_hydro, -T_hydro)`). The
+//! with `V = (U, Omega[, -E_inf])` relative to the ambient flow and
+//! `F = (-F_hydro, -T_hydro[, -S])`, strains and stresslets as basis-5 vectors). The
 //! `k = 0` Fourier mode is left out: velocities are relative to the cell-averaged velocity
 //! of the suspension, which is zero (the frame of Hasimoto 1959 and Zick & Homsy 1982;
 //! a net force on the cell is balanced by a uniform pressure gradient). See
@@ -18,9 +22,11 @@
 
 mod cell;
 mod dense;
+mod dense_fts;
 mod fft3;
 mod finite_size;
 pub mod kernels;
+pub mod kernels_fts;
 mod operator;
 pub mod parameters;
 pub mod pme;
@@ -32,12 +38,14 @@ mod suspension;
 mod pme_tests;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_fts;
 
 pub use cell::PeriodicCell;
 pub use dense::{EwaldInfo, EwaldSum};
 pub use finite_size::{carnahan_starling_structure_factor, sangani_mo_corrected_speed};
 pub use operator::{PeriodicOperator, PmeInfo, PmeOptions};
-pub use parameters::{choose_parameters, default_xi, EwaldParameters};
+pub use parameters::{choose_parameters, choose_parameters_for, default_xi, EwaldParameters};
 pub use solve::{conjugate_gradients, SolveError, SolveInfo};
 pub use suspension::random_suspension;
 
@@ -86,6 +94,10 @@ pub enum PeriodicError {
         /// The cell side along that axis.
         side: f64,
     },
+    /// An F/T/S sum was asked of parameters chosen for the F/T blocks only (their error
+    /// estimate does not cover the stresslet blocks).
+    #[error("the Ewald parameters were chosen for the F/T blocks only; an F/T/S sum needs parameters chosen for the F/T/S truncation")]
+    ParametersNotForStresslets,
     /// Random sequential addition could not place all spheres.
     #[error("placed only {placed} of {wanted} spheres: the volume fraction is too high for random addition")]
     Crowded {

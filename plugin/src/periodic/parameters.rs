@@ -23,6 +23,11 @@
 //! These are the estimates of Kolafa & Perram (1992, Mol. Sim. 9:351) in their simplest
 //! form (absolute values instead of random-phase sums), hence conservative: the tests
 //! measure the achieved error against a converged sum and find it below the estimate.
+//! In the F/T/S truncation ([`choose_parameters_for`] with [`Truncation::Fts`]) the
+//! envelopes are the larger of the F/T ones and those of the stresslet/strain blocks
+//! ([`super::kernels_fts::real_envelope_fts`], [`super::kernels_fts::wave_envelope_fts`]):
+//! their higher derivatives decay like the F/T blocks times powers of `xi r` (real space)
+//! and `k` (wave space), so the same cut-off search gives somewhat larger cut-offs.
 //! Both integrals are evaluated by Simpson's rule over ten Gaussian widths. `r_c` and
 //! `k_c` are the smallest cut-offs with `e_real, e_wave <= tolerance / 2`, found by
 //! bisection. Entries are in units of the isolated-sphere mobility (`1`).
@@ -36,7 +41,9 @@
 
 use super::cell::PeriodicCell;
 use super::kernels::{real_envelope, wave_envelope};
+use super::kernels_fts::{real_envelope_fts, wave_envelope_fts};
 use super::PeriodicError;
+use crate::mobility::Truncation;
 use std::f64::consts::PI;
 
 /// The parameters of one Ewald sum and the estimated error they leave.
@@ -52,6 +59,9 @@ pub struct EwaldParameters {
     pub real_error: f64,
     /// Estimated largest error of a mobility entry from the wave-space truncation.
     pub wave_error: f64,
+    /// The truncation whose blocks the error estimate covers (an F/T/S sum needs
+    /// parameters chosen for [`Truncation::Fts`]).
+    pub truncation: Truncation,
 }
 
 impl EwaldParameters {
@@ -67,22 +77,53 @@ pub fn default_xi(cell: &PeriodicCell) -> f64 {
     PI.sqrt() / cell.volume().cbrt()
 }
 
-/// Estimated real-space truncation error at cut-off `r_c` (module documentation).
+/// Estimated real-space truncation error of the F/T blocks at cut-off `r_c` (module
+/// documentation).
 pub fn real_error(cell: &PeriodicCell, xi: f64, r_c: f64) -> f64 {
-    4.0 * PI / cell.volume() * simpson(|s| s * s * real_envelope(s, xi), r_c, r_c + 10.0 / xi)
+    real_error_for(cell, xi, r_c, Truncation::Ft)
 }
 
-/// Estimated wave-space truncation error at cut-off `k_c` (module documentation).
+/// Estimated wave-space truncation error of the F/T blocks at cut-off `k_c` (module
+/// documentation).
 pub fn wave_error(xi: f64, k_c: f64) -> f64 {
-    4.0 * PI / (8.0 * PI.powi(3)) * simpson(|k| k * k * wave_envelope(k, xi), k_c, k_c + 20.0 * xi)
+    wave_error_for(xi, k_c, Truncation::Ft)
 }
 
-/// Parameters meeting `tolerance` (largest error of a mobility entry, relative to the
-/// isolated-sphere mobility) with splitting parameter `xi` (default [`default_xi`]).
+/// Estimated real-space truncation error at cut-off `r_c` of every block of `truncation`.
+pub fn real_error_for(cell: &PeriodicCell, xi: f64, r_c: f64, truncation: Truncation) -> f64 {
+    let envelope = |s: f64| match truncation {
+        Truncation::Ft => real_envelope(s, xi),
+        Truncation::Fts => real_envelope(s, xi).max(real_envelope_fts(s, xi)),
+    };
+    4.0 * PI / cell.volume() * simpson(|s| s * s * envelope(s), r_c, r_c + 10.0 / xi)
+}
+
+/// Estimated wave-space truncation error at cut-off `k_c` of every block of `truncation`.
+pub fn wave_error_for(xi: f64, k_c: f64, truncation: Truncation) -> f64 {
+    let envelope = |k: f64| match truncation {
+        Truncation::Ft => wave_envelope(k, xi),
+        Truncation::Fts => wave_envelope(k, xi).max(wave_envelope_fts(k, xi)),
+    };
+    4.0 * PI / (8.0 * PI.powi(3)) * simpson(|k| k * k * envelope(k), k_c, k_c + 20.0 * xi)
+}
+
+/// Parameters for the F/T blocks meeting `tolerance` (largest error of a mobility entry,
+/// relative to the isolated-sphere mobility) with splitting parameter `xi` (default
+/// [`default_xi`]).
 pub fn choose_parameters(
     cell: &PeriodicCell,
     tolerance: f64,
     xi: Option<f64>,
+) -> Result<EwaldParameters, PeriodicError> {
+    choose_parameters_for(cell, tolerance, xi, Truncation::Ft)
+}
+
+/// As [`choose_parameters`], for every block of `truncation` (F/T or F/T/S).
+pub fn choose_parameters_for(
+    cell: &PeriodicCell,
+    tolerance: f64,
+    xi: Option<f64>,
+    truncation: Truncation,
 ) -> Result<EwaldParameters, PeriodicError> {
     if !(tolerance.is_finite() && (1e-14..=1e-1).contains(&tolerance)) {
         return Err(PeriodicError::BadTolerance { tolerance });
@@ -92,16 +133,19 @@ pub fn choose_parameters(
         return Err(PeriodicError::BadSplitting { xi });
     }
     let target = 0.5 * tolerance;
-    let real_cutoff = smallest_cutoff(|r| real_error(cell, xi, r), 0.05 / xi, 12.0 / xi, target)
+    let real = |r| real_error_for(cell, xi, r, truncation);
+    let wave = |k| wave_error_for(xi, k, truncation);
+    let real_cutoff = smallest_cutoff(real, 0.05 / xi, 12.0 / xi, target)
         .ok_or(PeriodicError::BadTolerance { tolerance })?;
-    let wave_cutoff = smallest_cutoff(|k| wave_error(xi, k), 0.05 * xi, 24.0 * xi, target)
+    let wave_cutoff = smallest_cutoff(wave, 0.05 * xi, 24.0 * xi, target)
         .ok_or(PeriodicError::BadTolerance { tolerance })?;
     Ok(EwaldParameters {
         xi,
         real_cutoff,
         wave_cutoff,
-        real_error: real_error(cell, xi, real_cutoff),
-        wave_error: wave_error(xi, wave_cutoff),
+        real_error: real(real_cutoff),
+        wave_error: wave(wave_cutoff),
+        truncation,
     })
 }
 

@@ -1,7 +1,8 @@
 //! The fluid's boundary for Stokesian Dynamics: unbounded, or a periodic cell (DESIGN
 //! section 3, rung 4), and what a periodic scene needs before the SD operator is built:
 //! bodies made whole across the boundary, overlaps by minimum image, the periodic far field
-//! (dense Ewald sum, [`crate::periodic`]) and lubrication pairs by minimum image.
+//! (dense Ewald sum, [`crate::periodic`], in the model's truncation: F/T or F/T/S) and
+//! lubrication pairs by minimum image.
 //!
 //! # Cell size (thesis 8.1)
 //!
@@ -19,7 +20,7 @@ use super::system::SdError;
 use crate::characterize::longest_distance;
 use crate::geometry::{Configuration, INTRA_BODY_OVERLAP_TOLERANCE};
 use crate::mobility::Truncation;
-use crate::periodic::{choose_parameters, EwaldInfo, EwaldSum, PeriodicCell, PeriodicError};
+use crate::periodic::{choose_parameters_for, EwaldInfo, EwaldSum, PeriodicCell, PeriodicError};
 use faer::Mat;
 use nalgebra::Vector3;
 
@@ -71,9 +72,6 @@ pub(crate) fn periodic_scene(
     near_field: &NearFieldOptions,
     lubricate: impl Fn(bool) -> bool,
 ) -> Result<PeriodicScene, SdError> {
-    if truncation != Truncation::Ft {
-        return Err(SdError::PeriodicNeedsFt);
-    }
     let body_of = config.body_of();
     let positions = cell.unwrap_bodies(config.positions(), body_of);
     let n_bodies = config.n_bodies();
@@ -113,9 +111,14 @@ pub(crate) fn periodic_scene(
         }
     }
     cell.check_overlaps(&positions, body_of, INTRA_BODY_OVERLAP_TOLERANCE)?;
-    let parameters = choose_parameters(cell, tolerance, None)?;
+    // Parameters chosen for the blocks of the truncation asked for, and the matching sum:
+    // F/T/S never falls back to F/T.
+    let parameters = choose_parameters_for(cell, tolerance, None, truncation)?;
     let sum = EwaldSum::new(*cell, parameters);
-    let mobility = sum.dense_ft(&positions);
+    let mobility = match truncation {
+        Truncation::Ft => sum.dense_ft(&positions),
+        Truncation::Fts => sum.dense_fts(&positions)?,
+    };
     let cutoff = near_field.cutoff_for(truncation);
     let mut pairs = Vec::new();
     if lubricate(true) || lubricate(false) {

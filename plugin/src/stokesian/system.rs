@@ -67,8 +67,10 @@ pub enum SdError {
     /// unreachable Ewald tolerance).
     #[error(transparent)]
     Periodic(#[from] PeriodicError),
-    /// Periodic boundaries are implemented for the F/T truncation only.
-    #[error("periodic boundaries support the F/T models (rpy-ft, sd-ft) only: the stresslet Ewald sums are not implemented yet")]
+    /// The matrix-free periodic far field (particle-mesh Ewald, [`crate::periodic::PeriodicOperator`])
+    /// is implemented for the F/T truncation only; the dense periodic far field takes F/T
+    /// and F/T/S models. Not produced by the dense engine path.
+    #[error("the matrix-free periodic far field supports the F/T models (rpy-ft, sd-ft) only; F/T/S models use the dense Ewald sum")]
     PeriodicNeedsFt,
     /// An input vector has the wrong length.
     #[error("expected {expected} values, got {got}")]

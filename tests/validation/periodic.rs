@@ -183,9 +183,66 @@ fn too_small_cells_are_reported() {
     assert_eq!(system.warnings().len(), 1, "{:?}", system.warnings());
     let system = StokesianSystem::new(&config, &periodic(Model::SdFt, 25.0)).unwrap();
     assert!(system.warnings().is_empty());
-    // Stresslet models are not available periodic yet: an error, not a number.
-    assert!(matches!(
-        StokesianSystem::new(&config, &periodic(Model::SdFts, 25.0)).err(),
-        Some(SdError::PeriodicNeedsFt)
-    ));
+    // Stresslet models take the F/T/S Ewald sum (never a silent F/T one): the far field
+    // has 11 unknowns per sphere, and the same warning applies.
+    let system = StokesianSystem::new(&config, &periodic(Model::SdFts, 20.0)).unwrap();
+    assert_eq!(system.warnings().len(), 1, "{:?}", system.warnings());
+    let ewald = system.ewald_info().unwrap();
+    assert_eq!(ewald.parameters.truncation, easd::mobility::Truncation::Fts);
+}
+
+/// [`cubic_array_drag`] with the lubrication cut-off set.
+fn cubic_array_drag_cut(model: Model, phi: f64, cutoff: f64) -> f64 {
+    let side = (4.0 * std::f64::consts::PI / (3.0 * phi)).cbrt();
+    let mut options = periodic_in(model, PeriodicCell::cubic(side).unwrap());
+    options.near_field.cutoff = Some(cutoff);
+    let r = resistance(&[Vector3::zeros()], &[0], &options).unwrap();
+    drag_along(&r, &Vector3::x()).unwrap().fixed
+}
+
+#[test]
+fn stresslets_do_not_change_the_far_field_drag_of_a_simple_cubic_array() {
+    // What F/T/S can add for one sphere per cell: the lattice is symmetric under
+    // x -> -x, so the images' strain at a sphere (and every odd lattice sum, U <- S,
+    // E <- F, U <- T) vanishes; the translation unknowns decouple from the stresslets and
+    // rpy-fts = rpy-ft exactly. Hasimoto's phi^2 (chi^6) term comes from the force
+    // quadrupole the images' curvature induces, beyond F/T/S. With lubrication, the F/T/S
+    // two-sphere far-field resistance R2B_inf holds more of R2B (Schur complement:
+    // [(M^FTS)^-1]_FT >= (M^FT)^-1), so at equal cut-off R2B - R2B_inf is smaller and
+    // sd-fts <= sd-ft. Asserted: |rpy-fts/rpy-ft - 1| < 1e-7 (Ewald entries carry 1e-9;
+    // K^2 <= 100 amplifies), sd-fts <= sd-ft (cut-off 8 for both) to 1e-9 relative.
+    //
+    // Measured K (relative error vs Zick & Homsy, %), default cut-offs:
+    //   phi      0.027   0.064   0.125   0.216   0.343   0.45
+    //   rpy-fts  -0.19   -1.13   -4.88   -15.98  -41.46  -64.84   (= rpy-ft)
+    //   sd-fts   -0.17   -1.05   -4.70   -15.75  -41.24  -64.67   (sd-ft: +0.29 ... -63.60)
+    let phi = reference_array("/simple_cubic_array_zick_homsy/phi");
+    let k = reference_array("/simple_cubic_array_zick_homsy/K");
+    for (&phi, &want) in phi.iter().zip(&k) {
+        if phi > std::f64::consts::PI / 6.0 {
+            assert!(matches!(
+                cubic_array_drag(Model::SdFts, phi),
+                Err(SdError::Periodic(_))
+            ));
+            continue;
+        }
+        let ft = cubic_array_drag(Model::RpyFt, phi).unwrap();
+        let fts = cubic_array_drag(Model::RpyFts, phi).unwrap();
+        let sd = cubic_array_drag(Model::SdFts, phi).unwrap();
+        eprintln!(
+            "phi {phi}: rpy-fts K = {fts:.4} ({:+.2}%), rpy-fts/rpy-ft - 1 = {:.1e}; sd-fts K = {sd:.4} ({:+.2}%)",
+            100.0 * (fts / want - 1.0),
+            fts / ft - 1.0,
+            100.0 * (sd / want - 1.0)
+        );
+        assert!(rel(fts, ft) < 1e-7, "phi {phi}: {fts} vs {ft}");
+        let (sd_ft, sd_fts) = (
+            cubic_array_drag_cut(Model::SdFt, phi, 8.0),
+            cubic_array_drag_cut(Model::SdFts, phi, 8.0),
+        );
+        assert!(
+            sd_fts <= sd_ft * (1.0 + 1e-9),
+            "phi {phi}: {sd_fts} > {sd_ft}"
+        );
+    }
 }

@@ -299,10 +299,21 @@ fn periodic_drag_reports_the_cell_and_refuses_bad_cells() {
 
     assert_one_line_error(&easd(&args), "--box");
     assert_one_line_error(&easd(&["drag", file, "--box", "10"]), "--boundary periodic");
-    assert_one_line_error(
-        &easd(&["drag", file, "--boundary", "periodic", "--box", "10"]),
-        "F/T models",
-    );
+    // The default model (sd-fts) in a periodic cell: one sphere per cell has the rpy-ft
+    // drag (inversion symmetry decouples the stresslets) and at L = 10 no image is within
+    // the lubrication cut-off (8 a), so Hasimoto's value again.
+    let v = json(&easd(&[
+        "drag",
+        file,
+        "--boundary",
+        "periodic",
+        "--box",
+        "10",
+        "--json",
+    ]));
+    let want = 1.0 / (1.0 - 2.837_297_48 / 10.0 + 4.0 * std::f64::consts::PI / 3.0 / 1e3);
+    assert!((v["drag"].as_f64().unwrap() - want).abs() < 1e-6, "{v}");
+    assert_eq!(v["model"], "sd-fts", "{v}");
     assert_one_line_error(
         &easd(&[&args[..], &["--box", "1.5"]].concat()),
         "at least 2",

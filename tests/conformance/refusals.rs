@@ -96,13 +96,10 @@ fn each_bad_input_has_its_own_code() {
     ];
     refused(&mut h, mobility, &overlap, ErrorCode::Overlap);
 
-    // Periodic far fields are F/T only in this version: an explicit F/T/S model is refused,
-    // and so is a cell smaller than a sphere.
+    // A periodic cell smaller than a sphere is refused (every model has a periodic far
+    // field, F/T and F/T/S alike).
     let mut periodic = mobility;
     periodic.boundary = 1;
-    periodic.box_length = 20.0 * RADIUS;
-    periodic.model = easd_protocol::ModelCode::SdFts as u32;
-    refused(&mut h, periodic, &good, ErrorCode::Unsupported);
     periodic.model = 0;
     periodic.box_length = 1.5 * RADIUS;
     refused(&mut h, periodic, &good, ErrorCode::BadHeader);

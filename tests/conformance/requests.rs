@@ -259,14 +259,26 @@ fn several_hosts_are_served_at_once() {
 fn one_sphere_in_a_periodic_cell_follows_hasimoto() {
     // Hasimoto (1959): U / U_Stokes = 1 - 2.83729748 a/L + (4 pi / 3) (a/L)^3, exact for
     // the RPY (rpy-ft) periodic mobility; the service's Ewald tolerance is 1e-8, so 1e-6.
+    // The same holds for rpy-fts (one sphere per cell: the lattice's inversion symmetry
+    // decouples the force from the stresslets, docs/periodic.md) and for the default
+    // (auto = sd-fts) at L >= 10, where no image is within the lubrication cut-off 8 a.
     let mut h = Harness::start();
     let f = 1e-12;
     let stokes = f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
-    for side in [5.0, 10.0, 40.0] {
+    let models = [
+        easd_protocol::ModelCode::RpyFt as u32,
+        easd_protocol::ModelCode::RpyFts as u32,
+        easd_protocol::ModelCode::Auto as u32,
+    ];
+    for (side, model) in [5.0, 10.0, 40.0]
+        .into_iter()
+        .flat_map(|s| models.map(|m| (s, m)))
+        .filter(|&(s, m)| s >= 10.0 || m != easd_protocol::ModelCode::Auto as u32)
+    {
         let mut request = header(RequestKind::Mobility);
         request.boundary = 1;
         request.box_length = side * RADIUS;
-        request.model = easd_protocol::ModelCode::RpyFt as u32;
+        request.model = model;
         let (reply, out) = h.call(
             request,
             &[sphere(1, 1, [0.3, 0.2, 0.1], [0.0, -f, 0.0]), body(1)],
@@ -281,7 +293,7 @@ fn one_sphere_in_a_periodic_cell_follows_hasimoto() {
         let ratio = -out[0].velocity[1] / stokes;
         assert!(
             (ratio - hasimoto).abs() < 1e-6,
-            "L = {side} a: {ratio} vs {hasimoto}"
+            "L = {side} a, model {model}: {ratio} vs {hasimoto}"
         );
     }
 }

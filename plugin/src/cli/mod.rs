@@ -256,7 +256,7 @@ pub struct SceneArgs {
 pub enum Boundary {
     /// Unbounded fluid.
     Free,
-    /// Periodic cell (needs --box and an F/T model: rpy-ft or sd-ft).
+    /// Periodic cell (needs --box; every model, F/T and F/T/S).
     Periodic,
 }
 

@@ -49,7 +49,7 @@ pub(super) fn advance_scene(
         ));
     }
     let sd = SdOptions {
-        model: model_for(scene.model, false),
+        model: model_for(scene.model),
         ..SdOptions::default()
     };
     let speed = force.norm().max(f64::MIN_POSITIVE);

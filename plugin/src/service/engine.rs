@@ -106,7 +106,7 @@ impl Engine {
             RequestKind::Hello => {
                 header.max_spheres = MAX_SPHERES as u32;
                 header.set_message(&format!(
-                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance advance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free, periodic (F/T models)",
+                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance advance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free, periodic (all models)",
                     env!("CARGO_PKG_VERSION")
                 ));
                 return Ok(false);
@@ -127,7 +127,7 @@ impl Engine {
         let labels: Vec<i64> = scene.sphere_body.iter().map(|&b| b as i64).collect();
         let config =
             Configuration::new(positions, &labels).map_err(|e| map_geometry_error(&e, &scene))?;
-        let model = model_for(scene.model, periodic);
+        let model = model_for(scene.model);
         header.model = model_code(model);
         let options = SdOptions {
             model,

@@ -7,12 +7,11 @@ use crate::stokesian::{Model, SdError};
 use easd_protocol::{ErrorCode, ModelCode, ProtocolError, Scene};
 use nalgebra::Vector3;
 
-/// The engine model for a requested code. `auto` is sd-fts in free space (the engine
-/// default, accurate for rigid bodies at any separation) and sd-ft in a periodic cell
-/// (the periodic far field is F/T only in this version).
-pub(super) fn model_for(code: ModelCode, periodic: bool) -> Model {
+/// The engine model for a requested code. `auto` is sd-fts, the engine default (accurate
+/// for rigid bodies at any separation), in free space and in a periodic cell (whose
+/// Ewald far field has the stresslets too).
+pub(super) fn model_for(code: ModelCode) -> Model {
     match code {
-        ModelCode::Auto if periodic => Model::SdFt,
         ModelCode::Auto | ModelCode::SdFts => Model::SdFts,
         ModelCode::RpyFt => Model::RpyFt,
         ModelCode::RpyFts => Model::RpyFts,
@@ -86,6 +85,7 @@ pub(super) fn sd_error(error: SdError) -> ProtocolError {
         SdError::TooLarge { .. } => ErrorCode::TooLarge,
         SdError::Periodic(PeriodicError::ImageOverlap { .. }) => ErrorCode::Overlap,
         SdError::Periodic(_) => ErrorCode::BadHeader,
+        // Not produced by the dense periodic path the service uses.
         SdError::PeriodicNeedsFt => ErrorCode::Unsupported,
         SdError::StrainNeedsStresslets | SdError::Length { .. } => ErrorCode::Internal,
     };

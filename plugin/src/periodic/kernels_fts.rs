@@ -93,8 +93,9 @@
 //! ```
 //!
 //! The choice of the `k = 0` term (left out) sets the frame: the cell average of the
-//! disturbance velocity and of its rate of strain vanish, so `E_inf` is the mean rate of
-//! strain of the whole suspension (as in Brady et al. 1988, J. Fluid Mech. 195:257).
+//! disturbance velocity and of its rate of strain vanish (the integral of `grad u` over a
+//! periodic cell is zero), so `E_inf` is the mean rate of strain of the whole suspension,
+//! spheres included.
 
 use nalgebra::{Matrix3, Vector3};
 use std::f64::consts::PI;

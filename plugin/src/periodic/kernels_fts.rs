@@ -32,10 +32,16 @@
 //!
 //! With `L_0 = rho`, `L_1 = lap rho = 2 erfc(xi r)/r - 2 xi exp(-xi^2 r^2)/sqrt(pi)`,
 //! `L_2 = lap L_1 = (20 xi^3 - 8 xi^5 r^2) exp(-xi^2 r^2)/sqrt(pi)` and `D = (1/r) d/dr`,
-//! the derivatives of a radial `f` are `d_i f = x_i Df`,
-//! `d_ij f = delta_ij Df + x_i x_j D^2 f`, `d_ijk f = (delta_ij x_k + 2 perms) D^2 f
-//! + x_i x_j x_k D^3 f`, `d_ijkl f = (delta delta, 3 terms) D^2 f + (delta x x, 6 terms)
-//! D^3 f + x x x x D^4 f`. Contracting with the symmetric traceless basis tensors `B_k`
+//! the derivatives of a radial `f` are
+//!
+//! ```text
+//! d_i f    = x_i Df
+//! d_ij f   = delta_ij Df + x_i x_j D^2 f
+//! d_ijk f  = (delta_ij x_k + 2 perms) D^2 f + x_i x_j x_k D^3 f
+//! d_ijkl f = (delta delta, 3 terms) D^2 f + (delta x x, 6 terms) D^3 f + x x x x D^4 f
+//! ```
+//!
+//! Contracting with the symmetric traceless basis tensors `B_k`
 //! ([`crate::tensor::STRESSLET_BASIS`]), with `e = r/|r|`, `be_k = B_k e`, `q_k = e.B_k.e`,
 //! `w_k = e x be_k`, `P_n = L_n + (4/15) L_(n+1)`, `M_n = L_n + (1/5) L_(n+1)`:
 //!
@@ -102,7 +108,7 @@ use std::f64::consts::PI;
 
 use super::kernels::{add_real_ft, cross_left, wave_weights};
 use crate::mobility::{BlockFt, BlockFts};
-use crate::tensor::{FTS_DOF, FT_DOF, STRESSLET_BASIS};
+use crate::tensor::{FT_DOF, STRESSLET_BASIS};
 use libm::erfc;
 
 /// `1/(8 pi eta)` with `6 pi eta = 1`.
@@ -312,6 +318,7 @@ pub fn wave_self_strain(xi: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::mobility::pair_mobility_fts;
+    use crate::tensor::FTS_DOF;
 
     #[test]
     fn real_blocks_tend_to_the_free_space_fts_blocks_as_xi_vanishes() {

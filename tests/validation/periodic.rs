@@ -246,3 +246,43 @@ fn stresslets_do_not_change_the_far_field_drag_of_a_simple_cubic_array() {
         );
     }
 }
+
+#[test]
+fn a_sphere_in_a_cubic_array_under_strain_has_einsteins_stresslet_over_one_minus_phi() {
+    // The engine path with an ambient strain (rpy-fts, one sphere held fixed): with
+    // the k = 0 mode left out the cell-averaged disturbance strain vanishes, and the trace
+    // of the free-space E <- S kernel is zero off the sphere (its Fourier trace is the
+    // polynomial 8 pi c (1 - k^2/5)), so the images shift the mean strain mobility by
+    // exactly -8 pi c/(5 V): (1/5) tr M_SS = (9/10)(1 - phi), phi = (4 pi/3)/L^3. In a cubic
+    // cell M_SS is diagonal in the basis (two eigenvalues by symmetry) and S_k = E_k / M_kk,
+    // so (1/5) sum_k 1/S_k = (9/10)(1 - phi) at unit strain; the Ewald tolerance 1e-9 per
+    // entry bounds the error (1e-8 asserted). The two eigenvalues themselves differ at
+    // O(phi): measured L^3 (S/S_0 - 1) -> 15.86 (xx - yy) and -3.59 (xy).
+    for side in [5.0, 10.0, 20.0] {
+        let config = Configuration::new(vec![Vector3::new(0.3, 0.2, 0.1)], &[0]).unwrap();
+        let system = StokesianSystem::new(&config, &periodic(Model::RpyFts, side)).unwrap();
+        let mut mean_inverse = 0.0;
+        for mode in 0..5 {
+            let mut strain = [0.0; 5];
+            strain[mode] = 1.0;
+            let loads = system.sphere_loads(&[0.0; 6], &strain).unwrap();
+            let s = loads.stresslet[0];
+            for (k, value) in s.iter().enumerate() {
+                if k != mode {
+                    assert!(
+                        value.abs() < 1e-9,
+                        "L {side}: S_{k} = {value} from E_{mode}"
+                    );
+                }
+            }
+            assert!(loads.force[0].norm() < 1e-9 && loads.torque[0].norm() < 1e-9);
+            mean_inverse += 0.2 / s[mode];
+        }
+        let phi = 4.0 * std::f64::consts::PI / 3.0 / side.powi(3);
+        let want = 0.9 * (1.0 - phi);
+        assert!(
+            (mean_inverse - want).abs() < 1e-8,
+            "L {side}: {mean_inverse} vs {want}"
+        );
+    }
+}

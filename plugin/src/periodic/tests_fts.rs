@@ -197,3 +197,28 @@ fn ft_parameters_are_refused_for_an_fts_sum() {
         Some(PeriodicError::ParametersNotForStresslets)
     );
 }
+
+#[test]
+fn the_mean_strain_self_mobility_is_einsteins_times_one_minus_phi() {
+    // Exact for any cell: the trace over the five strain modes of the free-space E <- S
+    // kernel vanishes off the sphere (its Fourier trace is the polynomial
+    // 8 pi c (1 - k^2/5)), so the images contribute to the trace only through the missing
+    // k = 0 mode, -8 pi c/V: (1/5) tr M_SS = 9/10 - (6/5) pi/V = (9/10)(1 - phi). This
+    // checks the strain self term and the E <- S sums independently of the xi tests.
+    for cell in [
+        PeriodicCell::cubic(5.0).unwrap(),
+        PeriodicCell::cubic(9.0).unwrap(),
+        PeriodicCell::orthorhombic(Vector3::new(6.0, 8.0, 11.0)).unwrap(),
+    ] {
+        let x = Vector3::new(0.4, -1.0, 2.0);
+        let block = sum_for(cell, 1e-11, None).block_fts(&x, &x, true).unwrap();
+        let mean: f64 = (FT_DOF..FTS_DOF).map(|k| block[(k, k)]).sum::<f64>() / 5.0;
+        let phi = 4.0 * std::f64::consts::PI / 3.0 / cell.volume();
+        let want = 0.9 * (1.0 - phi);
+        assert!(
+            (mean - want).abs() < 1e-10,
+            "{:?}: {mean} vs {want}",
+            cell.sides()
+        );
+    }
+}

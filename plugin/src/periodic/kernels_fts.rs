@@ -52,7 +52,8 @@
 //!                m_d = 2 D^2 M_0 - D M_1,  m_b = r^2 (4 D^3 M_0 - D^2 M_1),  m_q = r^4 D^4 M_0
 //! ```
 //!
-//! which evaluate (symbolically, sympy; `g = erfc(xi r)`, `E = exp(-xi^2 r^2)/sqrt(pi)`) to
+//! which evaluate (symbolically, sympy: `docs/derivations/periodic_fts_kernels.py`;
+//! `g = erfc(xi r)`, `E = exp(-xi^2 r^2)/sqrt(pi)`) to
 //!
 //! ```text
 //! u_q = (3/r^2 - 8/r^4) g + (64 xi^7 r^3/15 - 64 xi^5 r/15 + 4 xi^3 r - 32 xi^3/(3r)

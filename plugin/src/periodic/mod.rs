@@ -9,7 +9,7 @@
 //! - [`parameters`]: `xi`, `r_c`, `k_c` for a tolerance, with the error estimate.
 //! - [`EwaldSum`]: the dense periodic mobility, F/T ([`EwaldSum::dense_ft`]) and F/T/S
 //!   ([`EwaldSum::dense_fts`]).
-//! - [`PeriodicOperator`]: the same matrix-free, real space by cell lists and wave space by
+//! - [`PeriodicOperator`]: the F/T mobility matrix-free, real space by cell lists and wave space by
 //!   spectral Ewald ([`pme`], FFT), `O(N log N)`; [`conjugate_gradients`] solves with it.
 //!
 //! Conventions are those of [`crate::mobility`] (units `a = 1`, `6 pi eta = 1`, `V = M F`

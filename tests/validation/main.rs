@@ -5,6 +5,7 @@ mod correlations;
 mod doublet;
 mod invariants;
 mod periodic;
+mod random_suspension;
 mod reference_data;
 mod single_sphere;
 mod sphere_chain;

@@ -39,7 +39,11 @@ pub use finite_size::{carnahan_starling_structure_factor, sangani_mo_corrected_s
 pub use operator::{PeriodicOperator, PmeInfo, PmeOptions};
 pub use parameters::{choose_parameters, default_xi, EwaldParameters};
 pub use solve::{conjugate_gradients, SolveError, SolveInfo};
-pub use suspension::random_suspension;
+pub use suspension::{
+    barnea_mizrahi_speed, batchelor_speed, mean_settling_speed, pair_level_random_settling_speed,
+    random_suspension, rpy_random_settling_speed, two_sphere_mobility_functions,
+    two_sphere_settling_excess, two_sphere_settling_integrals, HASIMOTO_CUBIC,
+};
 
 /// Why a periodic computation was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,0 +1,156 @@
+//! Documented run (not a test): the settling speed of random suspensions against volume
+//! fraction, thesis Fig. 6.2 — 15 random sequential addition samples of 125 spheres per
+//! `phi` (the thesis' method), `rpy-ft` and `sd-ft`, corrected for the cell size by
+//! Sangani & Mo (thesis eqs. 6.2-6.3), against Batchelor (1972), Barnea & Mizrahi (1973,
+//! thesis eq. 6.4) and the exact pair-level theory (`easd::periodic`).
+//!
+//! `cargo run --release -p easd --example suspension_study -- [OUT_DIR] [SETS] [N]`
+//! (default `docs/figures`, 15, 125). Writes `random_suspension.csv` and
+//! `random_suspension.png` into OUT_DIR and prints the table recorded in
+//! `docs/periodic.md`.
+
+use easd::periodic::{
+    barnea_mizrahi_speed, batchelor_speed, mean_settling_speed, pair_level_random_settling_speed,
+    random_suspension, rpy_random_settling_speed, sangani_mo_corrected_speed, PeriodicCell,
+    HASIMOTO_CUBIC,
+};
+use easd::render::{line_plot, Line, Scale};
+use easd::stokesian::{Boundary, Model, SdOptions, FT_CUTOFF};
+use rayon::prelude::*;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+type Result<T> = std::result::Result<T, Box<dyn std::error::Error + Send + Sync>>;
+
+/// Volume fractions; RSA jams near 0.38.
+const PHIS: [f64; 9] = [0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35];
+
+/// Smallest surface gap of the samples (as in the tests).
+const GAP: f64 = 0.01;
+
+/// Ewald tolerance of the mobility entries.
+const TOLERANCE: f64 = 1e-7;
+
+const MODELS: [Model; 2] = [Model::RpyFt, Model::SdFt];
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let out = PathBuf::from(args.first().map_or("docs/figures", String::as_str));
+    let sets: usize = args.get(1).map_or(Ok(15), |s| s.parse())?;
+    let n: usize = args.get(2).map_or(Ok(125), |s| s.parse())?;
+    std::fs::create_dir_all(&out)?;
+    let start = Instant::now();
+    let jobs: Vec<(usize, u64)> = (0..PHIS.len())
+        .flat_map(|p| (0..sets as u64).map(move |k| (p, k)))
+        .collect();
+    let speeds: Vec<(usize, Vec<f64>)> = jobs
+        .par_iter()
+        .map(|&(p, k)| -> Result<(usize, Vec<f64>)> {
+            let phi = PHIS[p];
+            let side = (n as f64 * 4.0 * std::f64::consts::PI / (3.0 * phi)).cbrt();
+            let cell = PeriodicCell::cubic(side)?;
+            let x = random_suspension(n, &cell, GAP, 6_000 + 100 * p as u64 + k)?;
+            let u = MODELS
+                .iter()
+                .map(|&model| {
+                    let options = SdOptions {
+                        model,
+                        boundary: Boundary::Periodic {
+                            cell,
+                            tolerance: TOLERANCE,
+                        },
+                        ..SdOptions::default()
+                    };
+                    mean_settling_speed(&x, &options)
+                })
+                .collect::<std::result::Result<Vec<_>, _>>()?;
+            Ok((p, u))
+        })
+        .collect::<Result<_>>()?;
+    let mut csv = std::fs::File::create(out.join("random_suspension.csv"))?;
+    writeln!(
+        csv,
+        "phi,model,mean,stderr,corrected,batchelor,barnea_mizrahi,pair_theory_corrected"
+    )?;
+    println!(
+        "{n} spheres x {sets} sets per phi, {:.0} s on {} threads",
+        start.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    println!(
+        "phi    L      model   mean     stderr   corrected  pair-theory  Batchelor  Barnea-Mizrahi"
+    );
+    let mut lines: Vec<Line> = Vec::new();
+    let mut corrected_points = vec![Vec::new(); MODELS.len()];
+    for (p, &phi) in PHIS.iter().enumerate() {
+        let side = (n as f64 * 4.0 * std::f64::consts::PI / (3.0 * phi)).cbrt();
+        for (m, model) in MODELS.iter().enumerate() {
+            let u: Vec<f64> = speeds
+                .iter()
+                .filter(|(q, _)| *q == p)
+                .map(|(_, v)| v[m])
+                .collect();
+            let count = u.len() as f64;
+            let mean = u.iter().sum::<f64>() / count;
+            let var = u.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (count - 1.0);
+            let stderr = (var / count).sqrt();
+            // F/T far fields carry no stresslets: the viscosity ratio of eq. 6.2 is 1
+            // (docs/periodic.md, "Random suspensions").
+            let corrected = sangani_mo_corrected_speed(mean, phi, n, 1.0);
+            let theory = match model {
+                Model::RpyFt => rpy_random_settling_speed(n, side, GAP),
+                _ => pair_level_random_settling_speed(n, side, GAP, Some(FT_CUTOFF)),
+            };
+            let theory = sangani_mo_corrected_speed(theory, phi, n, 1.0);
+            writeln!(
+                csv,
+                "{phi},{model},{mean:.6},{stderr:.6},{corrected:.6},{:.6},{:.6},{theory:.6}",
+                batchelor_speed(phi),
+                barnea_mizrahi_speed(phi)
+            )?;
+            println!(
+                "{phi:<6} {side:<6.2} {model:<7} {mean:.4}   {stderr:.4}   {corrected:.4}     {theory:.4}       {:+.4}    {:.4}",
+                batchelor_speed(phi),
+                barnea_mizrahi_speed(phi)
+            );
+            corrected_points[m].push((phi, corrected));
+        }
+    }
+    let curve = |f: fn(f64) -> f64, upto: f64| -> Vec<(f64, f64)> {
+        (0..=80)
+            .map(|k| k as f64 * upto / 80.0)
+            .map(|phi| (phi, f(phi)))
+            .collect()
+    };
+    // Batchelor (dashed in the thesis: grey here), Barnea & Mizrahi (black), rpy-ft (blue
+    // markers), sd-ft (red markers).
+    lines.push(Line {
+        points: curve(batchelor_speed, 1.0 / 6.55),
+        colour: [150, 150, 150],
+        line: true,
+        marker: 0,
+    });
+    lines.push(Line {
+        points: curve(barnea_mizrahi_speed, 0.4),
+        colour: [0, 0, 0],
+        line: true,
+        marker: 0,
+    });
+    for (m, colour) in [[30, 90, 200], [200, 30, 30]].into_iter().enumerate() {
+        lines.push(Line {
+            points: corrected_points[m].clone(),
+            colour,
+            line: false,
+            marker: 4,
+        });
+    }
+    let image = line_plot(&lines, (Scale::Linear, Scale::Linear), 640, 480);
+    image.write_png(std::io::BufWriter::new(std::fs::File::create(
+        out.join("random_suspension.png"),
+    )?))?;
+    println!(
+        "plot: grey Batchelor 1 - 6.55 phi, black Barnea-Mizrahi (eq. 6.4), blue rpy-ft, red sd-ft (Sangani-Mo corrected, ratio 1; Hasimoto constant {HASIMOTO_CUBIC})"
+    );
+    Ok(())
+}

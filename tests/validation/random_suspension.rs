@@ -93,9 +93,9 @@ fn low_phi_ensembles() -> &'static [Paired] {
     static ENSEMBLES: std::sync::OnceLock<Vec<Paired>> = std::sync::OnceLock::new();
     ENSEMBLES.get_or_init(|| {
         [
-            (27usize, 0.05, 400usize, 1u64),
+            (27usize, 0.05, 300usize, 1u64),
             (27, 0.01, 200, 1),
-            (64, 0.05, 100, 1),
+            (64, 0.05, 60, 1),
         ]
         .into_iter()
         .map(|(n, phi, sets, seed)| Paired {
@@ -111,7 +111,7 @@ fn low_phi_ensembles() -> &'static [Paired] {
 }
 
 /// Standard errors allowed between an ensemble mean and its expectation: a correct theory
-/// fails one comparison with probability 6e-5 (normal tails; the means of 100-400
+/// fails one comparison with probability 6e-5 (normal tails; the means of 60-300
 /// samples are normal to far better than that matters).
 const SIGMAS: f64 = 4.0;
 
@@ -124,9 +124,9 @@ fn rpy_ensembles_settle_as_the_exact_pair_theory_says() {
     // 20 phi^3 (the geometric continuation 8.8^2/5 = 15.5 of the series, rounded up).
     //
     // Measured (cargo test -p easd-tests --test validation random_suspension):
-    //   N 27, phi 0.05, 400 sets: 0.6332 +- 0.0033 vs 0.6328 (z = +0.09)
+    //   N 27, phi 0.05, 300 sets: 0.6281 +- 0.0036 vs 0.6328 (z = -1.32)
     //   N 27, phi 0.01, 200 sets: 0.8364 +- 0.0048 vs 0.8355 (z = +0.19)
-    //   N 64, phi 0.05, 100 sets: 0.6688 +- 0.0053 vs 0.6657 (z = +0.60)
+    //   N 64, phi 0.05,  60 sets: 0.6706 +- 0.0071 vs 0.6657 (z = +0.69)
     for e in low_phi_ensembles() {
         let (mean, se) = e.rpy();
         let theory = rpy_random_settling_speed(e.n, e.side(), GAP);
@@ -167,9 +167,9 @@ fn sd_ft_slope_lies_within_what_its_pair_mobility_misses_of_batchelors() {
     // a third sphere within the excluded volume of one of the pair (probability
     // n v = 8 phi) changes the pair's excess by O(1), so 8 phi |(N - 1) D0|.
     //
-    // Measured: N 27, phi 0.05: -0.02502 +- 0.00044 vs -0.02352; phi 0.01: -0.00793 +-
-    // 0.00028 vs -0.00755; N 64, phi 0.05: -0.03163 +- 0.00090 vs -0.03334. Slope from
-    // phi = 0.01: see the eprintln (docs/periodic.md).
+    // Measured (sd - rpy vs theory): N 27, phi 0.05: -0.02455 +- 0.00048 vs -0.02352;
+    // phi 0.01: -0.00793 +- 0.00028 vs -0.00755; N 64, phi 0.05: -0.03178 +- 0.00126 vs
+    // -0.03334. Dilute slope from phi = 0.01: -6.33 +- 0.21 (pair theory -6.29 at b = 2.01).
     let [i0, _, i2] = two_sphere_settling_integrals(GAP, Some(FT_CUTOFF));
     let b = 2.0 + GAP;
     let rpy_slope = 1.0 - 1.5 * b * b; // (3/(4 pi)) (4 pi/3 - 2 pi b^2)

@@ -208,10 +208,7 @@ fn sd_ft_slope_lies_within_what_its_pair_mobility_misses_of_batchelors() {
                 slope < -5.0 - slope_error && slope > -6.55 - slope_error,
                 "{slope}"
             );
-            assert!(
-                (slope + 6.55).abs() < 6.55 * 0.048 + slope_error,
-                "{slope}"
-            );
+            assert!((slope + 6.55).abs() < 6.55 * 0.048 + slope_error, "{slope}");
         }
     }
     // Batchelor's line itself, for the record.

@@ -12,7 +12,7 @@
 use easd::periodic::{
     barnea_mizrahi_speed, batchelor_speed, mean_settling_speed, pair_level_random_settling_speed,
     random_suspension, rpy_random_settling_speed, sangani_mo_corrected_speed, PeriodicCell,
-    HASIMOTO_CUBIC,
+    PeriodicError, HASIMOTO_CUBIC,
 };
 use easd::render::{line_plot, Line, Scale};
 use easd::stokesian::{Boundary, Model, SdOptions, FT_CUTOFF};
@@ -23,8 +23,9 @@ use std::time::Instant;
 
 type Result<T> = std::result::Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
-/// Volume fractions; RSA jams near 0.38.
-const PHIS: [f64; 9] = [0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35];
+/// Volume fractions. RSA jams near 0.38; a sample that random addition cannot complete
+/// (`Crowded`, after `1000 N` rejected tries) is skipped and counted.
+const PHIS: [f64; 10] = [0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.33, 0.35];
 
 /// Smallest surface gap of the samples (as in the tests).
 const GAP: f64 = 0.01;
@@ -44,13 +45,17 @@ fn main() -> Result<()> {
     let jobs: Vec<(usize, u64)> = (0..PHIS.len())
         .flat_map(|p| (0..sets as u64).map(move |k| (p, k)))
         .collect();
-    let speeds: Vec<(usize, Vec<f64>)> = jobs
+    let speeds: Vec<Option<(usize, Vec<f64>)>> = jobs
         .par_iter()
-        .map(|&(p, k)| -> Result<(usize, Vec<f64>)> {
+        .map(|&(p, k)| -> Result<Option<(usize, Vec<f64>)>> {
             let phi = PHIS[p];
             let side = (n as f64 * 4.0 * std::f64::consts::PI / (3.0 * phi)).cbrt();
             let cell = PeriodicCell::cubic(side)?;
-            let x = random_suspension(n, &cell, GAP, 6_000 + 100 * p as u64 + k)?;
+            let x = match random_suspension(n, &cell, GAP, 6_000 + 100 * p as u64 + k) {
+                Ok(x) => x,
+                Err(PeriodicError::Crowded { .. }) => return Ok(None),
+                Err(e) => return Err(e.into()),
+            };
             let u = MODELS
                 .iter()
                 .map(|&model| {
@@ -65,9 +70,10 @@ fn main() -> Result<()> {
                     mean_settling_speed(&x, &options)
                 })
                 .collect::<std::result::Result<Vec<_>, _>>()?;
-            Ok((p, u))
+            Ok(Some((p, u)))
         })
         .collect::<Result<_>>()?;
+    let speeds: Vec<(usize, Vec<f64>)> = speeds.into_iter().flatten().collect();
     let mut csv = std::fs::File::create(out.join("random_suspension.csv"))?;
     writeln!(
         csv,
@@ -91,6 +97,18 @@ fn main() -> Result<()> {
                 .filter(|(q, _)| *q == p)
                 .map(|(_, v)| v[m])
                 .collect();
+            if u.len() < 2 {
+                println!(
+                    "{phi:<6} {side:<6.2} {model:<7} random addition could not place {n} spheres"
+                );
+                continue;
+            }
+            if m == 0 && u.len() < sets {
+                println!(
+                    "phi {phi}: {} of {sets} samples (the others crowded)",
+                    u.len()
+                );
+            }
             let count = u.len() as f64;
             let mean = u.iter().sum::<f64>() / count;
             let var = u.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (count - 1.0);

@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use super::real_space::neighbour_lists;
 use super::PeriodicError;
 
 /// An orthorhombic periodic cell with its origin at `0`; lengths in units of `a`.
@@ -114,8 +115,12 @@ impl PeriodicCell {
         body_of: &[usize],
         overlap_tolerance: f64,
     ) -> Result<(), PeriodicError> {
-        for i in 0..positions.len() {
-            for j in i + 1..positions.len() {
+        // Candidates closer than a diameter (and a rounding margin) by cell list, O(N).
+        let candidates = neighbour_lists(self, positions, 2.0 * (1.0 + 1e-12));
+        for (i, list) in candidates.iter().enumerate() {
+            let mut list: Vec<usize> = list.iter().copied().filter(|&j| j > i).collect();
+            list.sort_unstable();
+            for j in list {
                 let r = self.minimum_image(&(positions[j] - positions[i])).norm();
                 let same = body_of[i] == body_of[j];
                 let bad = if same {

@@ -8,6 +8,8 @@
 //! - [`EwaldSum`]: the dense periodic mobility.
 //! - [`PeriodicOperator`]: the same matrix-free, real space by cell lists and wave space by
 //!   spectral Ewald ([`pme`], FFT), `O(N log N)`; [`conjugate_gradients`] solves with it.
+//! - [`gmres`]: restarted, right-preconditioned GMRES for nonsymmetric operators (the
+//!   coupled SD problem of [`crate::stokesian::IterativeSd`]).
 //!
 //! Conventions are those of [`crate::mobility`] (units `a = 1`, `6 pi eta = 1`, `V = M F`
 //! with `V = (U, Omega)` relative to the ambient flow and `F = (-F_hydro, -T_hydro)`). The
@@ -20,6 +22,7 @@ mod cell;
 mod dense;
 mod fft3;
 mod finite_size;
+mod gmres;
 pub mod kernels;
 mod operator;
 pub mod parameters;
@@ -36,8 +39,10 @@ mod tests;
 pub use cell::PeriodicCell;
 pub use dense::{EwaldInfo, EwaldSum};
 pub use finite_size::{carnahan_starling_structure_factor, sangani_mo_corrected_speed};
+pub use gmres::{gmres, GmresOptions};
 pub use operator::{PeriodicOperator, PmeInfo, PmeOptions};
 pub use parameters::{choose_parameters, default_xi, EwaldParameters};
+pub(crate) use real_space::neighbour_lists;
 pub use solve::{conjugate_gradients, SolveError, SolveInfo};
 pub use suspension::random_suspension;
 

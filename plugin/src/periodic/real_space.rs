@@ -92,7 +92,11 @@ fn add_block(block: &BlockFt, x: &[f64], acc: &mut [f64; FT_DOF]) {
 /// For every sphere the other spheres with some image closer than `r_c`: a periodic cell
 /// list when at least three cells of side `>= r_c` fit along every axis (then
 /// `r_c <= L/3` and only the minimum image can be that close), otherwise every pair.
-fn neighbour_lists(cell: &PeriodicCell, positions: &[Vector3<f64>], r_c: f64) -> Vec<Vec<usize>> {
+pub(crate) fn neighbour_lists(
+    cell: &PeriodicCell,
+    positions: &[Vector3<f64>],
+    r_c: f64,
+) -> Vec<Vec<usize>> {
     let sides = cell.sides();
     let counts: [usize; 3] = std::array::from_fn(|k| (sides[k] / r_c).floor() as usize);
     let n = positions.len();

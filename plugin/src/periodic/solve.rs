@@ -17,7 +17,7 @@ pub struct SolveInfo {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
     /// The residual did not fall below the tolerance within the iteration limit.
-    #[error("conjugate gradients did not converge: relative residual {residual:e} after {iterations} iterations (tolerance {tolerance:e})")]
+    #[error("the iterative solve did not converge: relative residual {residual:e} after {iterations} iterations (tolerance {tolerance:e})")]
     NotConverged {
         /// Iterations done.
         iterations: usize,

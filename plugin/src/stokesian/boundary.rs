@@ -19,7 +19,9 @@ use super::system::SdError;
 use crate::characterize::longest_distance;
 use crate::geometry::{Configuration, INTRA_BODY_OVERLAP_TOLERANCE};
 use crate::mobility::Truncation;
-use crate::periodic::{choose_parameters, EwaldInfo, EwaldSum, PeriodicCell, PeriodicError};
+use crate::periodic::{
+    choose_parameters, neighbour_lists, EwaldInfo, EwaldSum, PeriodicCell, PeriodicError,
+};
 use faer::Mat;
 use nalgebra::Vector3;
 
@@ -75,18 +77,52 @@ pub(crate) fn periodic_scene(
         return Err(SdError::PeriodicNeedsFt);
     }
     let body_of = config.body_of();
+    let PeriodicBodies {
+        positions,
+        centres,
+        warnings,
+    } = periodic_bodies(config, cell)?;
+    let parameters = choose_parameters(cell, tolerance, None)?;
+    let sum = EwaldSum::new(*cell, parameters);
+    let mobility = sum.dense_ft(&positions);
+    let cutoff = near_field.cutoff_for(truncation);
+    let pairs = lubrication_pairs(cell, &positions, body_of, cutoff, lubricate);
+    Ok(PeriodicScene {
+        positions,
+        centres,
+        mobility,
+        ewald: sum.info(),
+        pairs,
+        warnings,
+    })
+}
+
+/// The bodies of a periodic scene made whole and checked.
+pub(crate) struct PeriodicBodies {
+    /// Positions with every body whole (rigid-body arms are taken from these).
+    pub positions: Vec<Vector3<f64>>,
+    /// Body centres of the whole bodies.
+    pub centres: Vec<Vector3<f64>>,
+    /// Warnings (cell small against a body).
+    pub warnings: Vec<String>,
+}
+
+/// Makes every body whole by minimum image, refuses bodies as long as the cell and
+/// overlaps through the boundary, and warns about cells below `3 l_max` (thesis 8.1).
+pub(crate) fn periodic_bodies(
+    config: &Configuration,
+    cell: &PeriodicCell,
+) -> Result<PeriodicBodies, PeriodicError> {
+    let body_of = config.body_of();
     let positions = cell.unwrap_bodies(config.positions(), body_of);
-    let n_bodies = config.n_bodies();
+    let mut members: Vec<Vec<Vector3<f64>>> = vec![Vec::new(); config.n_bodies()];
+    for (p, &b) in positions.iter().zip(body_of) {
+        members[b].push(*p);
+    }
     let mut warnings = Vec::new();
-    let mut centres = vec![Vector3::zeros(); n_bodies];
-    for body in 0..n_bodies {
-        let members: Vec<Vector3<f64>> = positions
-            .iter()
-            .zip(body_of)
-            .filter(|(_, &b)| b == body)
-            .map(|(p, _)| *p)
-            .collect();
-        centres[body] = members.iter().sum::<Vector3<f64>>() / members.len() as f64;
+    let mut centres = Vec::with_capacity(members.len());
+    for (body, members) in members.iter().enumerate() {
+        centres.push(members.iter().sum::<Vector3<f64>>() / members.len() as f64);
         for axis in 0..3 {
             let (lo, hi) = members.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
                 (lo.min(p[axis]), hi.max(p[axis]))
@@ -97,12 +133,11 @@ pub(crate) fn periodic_scene(
                     body,
                     extent,
                     side: cell.sides()[axis],
-                }
-                .into());
+                });
             }
         }
         if members.len() > 1 {
-            let l_max = longest_distance(&members).length + 2.0;
+            let l_max = longest_distance(members).length + 2.0;
             if cell.min_side() < 3.0 * l_max {
                 warnings.push(format!(
                     "cell side {:.3} a is below 3 l_max = {:.3} a of body {body}: its periodic images hinder it (thesis 8.1); use a cell of 10-20 l_max for drags close to free space",
@@ -113,41 +148,63 @@ pub(crate) fn periodic_scene(
         }
     }
     cell.check_overlaps(&positions, body_of, INTRA_BODY_OVERLAP_TOLERANCE)?;
-    let parameters = choose_parameters(cell, tolerance, None)?;
-    let sum = EwaldSum::new(*cell, parameters);
-    let mobility = sum.dense_ft(&positions);
-    let cutoff = near_field.cutoff_for(truncation);
+    Ok(PeriodicBodies {
+        positions,
+        centres,
+        warnings,
+    })
+}
+
+/// Lubrication pairs `(i, j, d, same_body)` of whole-body `positions`: every sphere and
+/// every image of another sphere (or of itself) closer than `cutoff`, where
+/// `lubricate(same_body)` says whether such a pair gets the correction. When every side is
+/// at least `3 cutoff` only minimum images can be that close and a periodic cell list
+/// finds them in `O(N)`; otherwise every pair and lattice image is scanned.
+pub(crate) fn lubrication_pairs(
+    cell: &PeriodicCell,
+    positions: &[Vector3<f64>],
+    body_of: &[usize],
+    cutoff: f64,
+    lubricate: impl Fn(bool) -> bool,
+) -> Vec<(usize, usize, Vector3<f64>, bool)> {
     let mut pairs = Vec::new();
-    if lubricate(true) || lubricate(false) {
-        let lattice = cell.lattice_vectors(cutoff + cell.sides().norm());
-        for i in 0..positions.len() {
-            for j in i..positions.len() {
-                let same = body_of[i] == body_of[j];
-                // The image of j nearest to i, then all others within the cut-off.
-                let base = positions[i] + cell.minimum_image(&(positions[j] - positions[i]));
-                let whole = positions[j] - positions[i];
-                for n in &lattice {
-                    let d = base + n - positions[i];
-                    if i == j && !first_of_pair(n) {
-                        continue;
-                    }
-                    // One body's own pair is the unwrapped one; any other is an image.
-                    let own = same && i != j && (d - whole).norm() < 1e-9;
-                    if d.norm() < cutoff && lubricate(own) {
-                        pairs.push((i, j, d, own));
-                    }
+    if !(lubricate(true) || lubricate(false)) {
+        return pairs;
+    }
+    // One body's own pair is the unwrapped one; any other is an image.
+    let own = |i: usize, j: usize, d: &Vector3<f64>| {
+        body_of[i] == body_of[j] && i != j && (d - (positions[j] - positions[i])).norm() < 1e-9
+    };
+    if cell.min_side() >= 3.0 * cutoff {
+        for (i, list) in neighbour_lists(cell, positions, cutoff).iter().enumerate() {
+            for &j in list.iter().filter(|&&j| j > i) {
+                let d = cell.minimum_image(&(positions[j] - positions[i]));
+                let own = own(i, j, &d);
+                if lubricate(own) {
+                    pairs.push((i, j, d, own));
+                }
+            }
+        }
+        return pairs;
+    }
+    let lattice = cell.lattice_vectors(cutoff + cell.sides().norm());
+    for i in 0..positions.len() {
+        for j in i..positions.len() {
+            // The image of j nearest to i, then all others within the cut-off.
+            let base = positions[i] + cell.minimum_image(&(positions[j] - positions[i]));
+            for n in &lattice {
+                let d = base + n - positions[i];
+                if i == j && !first_of_pair(n) {
+                    continue;
+                }
+                let own = own(i, j, &d);
+                if d.norm() < cutoff && lubricate(own) {
+                    pairs.push((i, j, d, own));
                 }
             }
         }
     }
-    Ok(PeriodicScene {
-        positions,
-        centres,
-        mobility,
-        ewald: sum.info(),
-        pairs,
-        warnings,
-    })
+    pairs
 }
 
 /// Whether the lattice vector `n != 0` is the representative of `{n, -n}` (first non-zero

@@ -2,8 +2,13 @@
 //! near field by pairwise exact two-sphere lubrication, rigid bodies by exact projection.
 
 mod boundary;
+mod coupled;
+mod coupled_preconditioner;
 mod drag;
 mod far_field;
+mod iterative;
+#[cfg(test)]
+mod iterative_tests;
 mod model;
 mod near_field;
 mod system;
@@ -11,6 +16,7 @@ mod system;
 pub use boundary::{Boundary, DEFAULT_EWALD_TOLERANCE};
 pub use drag::{drag_along, Drag, DragError};
 pub use far_field::FarField;
+pub use iterative::{IterativeSd, IterativeSdError, IterativeSdOptions, Preconditioner};
 pub use model::{Lubrication, Model, UnknownModel};
 pub use near_field::{
     near_field_corrections_at, pair_correction, NearFieldOptions, PairCorrection, FTS_CUTOFF,

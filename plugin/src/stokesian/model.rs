@@ -18,6 +18,18 @@ pub enum Lubrication {
     BetweenBodies,
 }
 
+impl Lubrication {
+    /// Whether a pair within the cutoff gets the correction; `same_body`: two spheres of
+    /// one rigid body (not a body and its periodic image).
+    pub fn applies(self, same_body: bool) -> bool {
+        match self {
+            Lubrication::None => false,
+            Lubrication::AllPairs => true,
+            Lubrication::BetweenBodies => !same_body,
+        }
+    }
+}
+
 /// A named model; see `docs/physics.md` for equations, sources and expected errors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Model {

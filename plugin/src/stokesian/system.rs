@@ -125,11 +125,7 @@ impl StokesianSystem {
         let body_of = config.body_of();
         // Whether a pair of spheres of one body (`same`) or of different bodies (or a body
         // and an image) gets the near-field correction.
-        let lubricate = |same: bool| match model.lubrication() {
-            Lubrication::None => false,
-            Lubrication::AllPairs => true,
-            Lubrication::BetweenBodies => !same,
-        };
+        let lubricate = |same: bool| model.lubrication().applies(same);
         let same_body = |i: usize, j: usize| body_of[i] == body_of[j];
         let not_pd = |index| SdError::FarFieldNotPositiveDefinite { index };
         let (rigid, far_field, near_field, ewald, warnings) = match &options.boundary {

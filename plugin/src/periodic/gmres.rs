@@ -1,0 +1,263 @@
+//! Restarted GMRES with right preconditioning for a general (nonsymmetric) operator
+//! `A x = b` given only by its products (Saad & Schultz 1986; Saad, *Iterative Methods for
+//! Sparse Linear Systems*, 2nd ed., alg. 6.9 for GMRES(m) and section 9.3.2 for right
+//! preconditioning).
+//!
+//! Each cycle builds an orthonormal Krylov basis `V` of `A P^-1` from the current residual
+//! (Arnoldi, modified Gram-Schmidt), reduces the Hessenberg matrix by Givens rotations so
+//! that the least-squares residual `|beta e_1 - H y|` is known at every step, and updates
+//! `x += P^-1 V y`. With right preconditioning that residual is the residual of the
+//! unpreconditioned system, so the tolerance means `|b - A x| / |b|`; at the end of a cycle
+//! the true residual is recomputed (one product) and the solve only stops on it.
+
+use super::solve::{SolveError, SolveInfo};
+
+/// Limits of a GMRES solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GmresOptions {
+    /// Relative residual `|b - A x| / |b|` to reach.
+    pub tolerance: f64,
+    /// Krylov vectors kept before a restart (the `m` of GMRES(m)).
+    pub restart: usize,
+    /// Largest number of Arnoldi steps (products with `A`) over all cycles.
+    pub max_iterations: usize,
+}
+
+impl Default for GmresOptions {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-6,
+            restart: 50,
+            max_iterations: 1000,
+        }
+    }
+}
+
+/// Solves `A x = b` with `apply(v, out)` computing `out = A v` and `precondition(v, out)`
+/// computing `out = P^-1 v` (the identity for none); `x` holds the initial guess on entry
+/// and the solution on return. Non-convergence within `max_iterations` is
+/// [`SolveError::NotConverged`] carrying the true residual reached.
+pub fn gmres(
+    mut apply: impl FnMut(&[f64], &mut [f64]),
+    mut precondition: impl FnMut(&[f64], &mut [f64]),
+    b: &[f64],
+    x: &mut [f64],
+    options: &GmresOptions,
+) -> Result<SolveInfo, SolveError> {
+    let n = b.len();
+    if x.len() != n {
+        return Err(SolveError::Length {
+            expected: n,
+            got: x.len(),
+        });
+    }
+    let b_norm = norm(b);
+    if b_norm == 0.0 {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        return Ok(SolveInfo {
+            iterations: 0,
+            residual: 0.0,
+        });
+    }
+    let restart = options.restart.max(1);
+    let mut work = vec![0.0; n];
+    let mut r = vec![0.0; n];
+    let mut iterations = 0;
+    loop {
+        // True residual r = b - A x.
+        apply(x, &mut work);
+        for ((ri, bi), ai) in r.iter_mut().zip(b).zip(&work) {
+            *ri = bi - ai;
+        }
+        let beta = norm(&r);
+        let residual = beta / b_norm;
+        if residual <= options.tolerance {
+            return Ok(SolveInfo {
+                iterations,
+                residual,
+            });
+        }
+        if iterations >= options.max_iterations || !residual.is_finite() {
+            return Err(SolveError::NotConverged {
+                iterations,
+                residual,
+                tolerance: options.tolerance,
+            });
+        }
+        let steps = restart.min(options.max_iterations - iterations);
+        let mut basis: Vec<Vec<f64>> = Vec::with_capacity(steps + 1);
+        basis.push(r.iter().map(|v| v / beta).collect());
+        // Column k of the Hessenberg matrix, rotated: hessenberg[k][0..=k] (upper triangle).
+        let mut hessenberg: Vec<Vec<f64>> = Vec::with_capacity(steps);
+        let mut rotations: Vec<(f64, f64)> = Vec::with_capacity(steps);
+        // Rotated right-hand side beta e_1.
+        let mut g = vec![beta];
+        let mut preconditioned = vec![0.0; n];
+        for k in 0..steps {
+            precondition(&basis[k], &mut preconditioned);
+            let mut w = vec![0.0; n];
+            apply(&preconditioned, &mut w);
+            iterations += 1;
+            let mut h = Vec::with_capacity(k + 2);
+            for v in &basis {
+                let coefficient = dot(&w, v);
+                for (wi, vi) in w.iter_mut().zip(v) {
+                    *wi -= coefficient * vi;
+                }
+                h.push(coefficient);
+            }
+            let next_norm = norm(&w);
+            h.push(next_norm);
+            for (i, &(c, s)) in rotations.iter().enumerate() {
+                let (a, b) = (h[i], h[i + 1]);
+                h[i] = c * a + s * b;
+                h[i + 1] = -s * a + c * b;
+            }
+            let (c, s) = givens(h[k], h[k + 1]);
+            h[k] = c * h[k] + s * h[k + 1];
+            h.pop();
+            rotations.push((c, s));
+            g.push(-s * g[k]);
+            g[k] *= c;
+            hessenberg.push(h);
+            let estimate = g[k + 1].abs() / b_norm;
+            if estimate <= options.tolerance || next_norm == 0.0 {
+                break;
+            }
+            basis.push(w.iter().map(|v| v / next_norm).collect());
+        }
+        // Back substitution H y = g, then x += P^-1 (V y).
+        let m = hessenberg.len();
+        let mut y = vec![0.0; m];
+        for i in (0..m).rev() {
+            let tail: f64 = (i + 1..m).map(|j| hessenberg[j][i] * y[j]).sum();
+            y[i] = (g[i] - tail) / hessenberg[i][i];
+        }
+        work.iter_mut().for_each(|v| *v = 0.0);
+        for (v, yi) in basis.iter().zip(&y) {
+            for (wi, vi) in work.iter_mut().zip(v) {
+                *wi += yi * vi;
+            }
+        }
+        precondition(&work, &mut preconditioned);
+        for (xi, pi) in x.iter_mut().zip(&preconditioned) {
+            *xi += pi;
+        }
+    }
+}
+
+/// The rotation `(c, s)` with `c a + s b = sqrt(a^2 + b^2)` and `-s a + c b = 0`.
+fn givens(a: f64, b: f64) -> (f64, f64) {
+    if b == 0.0 {
+        (1.0, 0.0)
+    } else {
+        let r = a.hypot(b);
+        (a / r, b / r)
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| p * q).sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A fixed nonsymmetric, non-normal 5x5 matrix (diagonally dominant, so invertible).
+    const A: [[f64; 5]; 5] = [
+        [4.0, 1.0, 0.0, -2.0, 0.5],
+        [-1.0, 3.0, 2.0, 0.0, 0.0],
+        [0.0, -3.0, 5.0, 1.0, 0.0],
+        [2.0, 0.0, 0.0, 4.0, -1.0],
+        [0.0, 1.5, 0.0, -1.0, 3.0],
+    ];
+
+    fn apply_a(v: &[f64], out: &mut [f64]) {
+        for (o, row) in out.iter_mut().zip(&A) {
+            *o = row.iter().zip(v).map(|(a, x)| a * x).sum();
+        }
+    }
+
+    fn identity(v: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(v);
+    }
+
+    #[test]
+    fn solves_a_small_nonsymmetric_system_exactly_in_n_steps() {
+        let solution = [1.0, -2.0, 0.5, 3.0, -1.0];
+        let mut b = [0.0; 5];
+        apply_a(&solution, &mut b);
+        let mut x = [0.0; 5];
+        let options = GmresOptions {
+            tolerance: 1e-12,
+            restart: 5,
+            max_iterations: 5,
+        };
+        let info = gmres(apply_a, identity, &b, &mut x, &options).unwrap();
+        // In exact arithmetic GMRES terminates within n = 5 steps; rounding leaves
+        // O(cond * eps) ~ 1e-15.
+        assert!(info.iterations <= 5);
+        assert!(info.residual <= 1e-12, "{info:?}");
+        for (xi, si) in x.iter().zip(solution) {
+            assert!((xi - si).abs() < 1e-11, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn restarts_and_right_preconditioning_reach_the_same_solution() {
+        let solution = [0.3, 0.7, -1.1, 2.0, 0.2];
+        let mut b = [0.0; 5];
+        apply_a(&solution, &mut b);
+        // Jacobi (diagonal) preconditioner.
+        let jacobi = |v: &[f64], out: &mut [f64]| {
+            for (k, (o, vk)) in out.iter_mut().zip(v).enumerate() {
+                *o = vk / A[k][k];
+            }
+        };
+        let options = GmresOptions {
+            tolerance: 1e-10,
+            restart: 2,
+            max_iterations: 200,
+        };
+        let mut x = [0.0; 5];
+        let info = gmres(apply_a, jacobi, &b, &mut x, &options).unwrap();
+        assert!(info.residual <= 1e-10);
+        // The reported residual is the true one: recompute it.
+        let mut ax = [0.0; 5];
+        apply_a(&x, &mut ax);
+        let r: f64 = ax.iter().zip(&b).map(|(p, q)| (p - q).powi(2)).sum();
+        assert!((r.sqrt() / norm(&b) - info.residual).abs() < 1e-14);
+        for (xi, si) in x.iter().zip(solution) {
+            assert!((xi - si).abs() < 1e-9, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn an_iteration_cap_is_an_error_carrying_the_residual() {
+        let b = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let mut x = [0.0; 5];
+        let options = GmresOptions {
+            tolerance: 1e-12,
+            restart: 5,
+            max_iterations: 2,
+        };
+        match gmres(apply_a, identity, &b, &mut x, &options) {
+            Err(SolveError::NotConverged {
+                iterations,
+                residual,
+                ..
+            }) => {
+                assert_eq!(iterations, 2);
+                // Two steps reduce the residual but cannot solve a 5-dimensional system
+                // with a generic right-hand side.
+                assert!(residual > 1e-12 && residual < 1.0, "{residual}");
+            }
+            other => panic!("expected NotConverged, got {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! The matrix-free SD mobility problem of rigid bodies in a periodic cell (F/T): body
+//! velocities under external forces and torques from the coupled system of
+//! [`super::coupled`], solved by restarted GMRES ([`gmres`]) with the block-triangular
+//! preconditioner of [`super::coupled_preconditioner`]. `M` is never formed: the far
+//! field is the PME operator ([`PeriodicOperator`], `O(N log N)` per product), the near
+//! field the sparse pair corrections found by cell list; memory and time per iteration grow
+//! as `N` (times `log N` for the FFT).
+//!
+//! The answer is the dense engine's (`StokesianSystem::body_velocities` with
+//! `Boundary::Periodic`) up to the two approximations it adds, both controlled: the PME
+//! mobility's entry error (`ewald_tolerance`) and the GMRES residual (`solver.tolerance`).
+
+use super::boundary::{lubrication_pairs, periodic_bodies};
+use super::coupled::{CoupledProblem, NearField};
+use super::coupled_preconditioner::{BlockTriangular, SingularBody};
+use super::model::Model;
+use super::near_field::{near_field_corrections_at, NearFieldOptions};
+use crate::geometry::Configuration;
+use crate::mobility::Truncation;
+use crate::periodic::{
+    gmres, GmresOptions, PeriodicCell, PeriodicError, PeriodicOperator, PmeInfo, PmeOptions,
+    SolveError, SolveInfo,
+};
+use crate::rigid::RigidMap;
+
+/// Which preconditioner GMRES uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Preconditioner {
+    /// None (plain GMRES; for comparison).
+    None,
+    /// Block upper-triangular: isolated-sphere self mobility for `M`, per-body dense
+    /// `Sigma^T (M_self^-1 + Delta) Sigma` for the Schur complement.
+    #[default]
+    BlockTriangular,
+}
+
+/// What the iterative solve needs besides the geometry and the cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterativeSdOptions {
+    /// The model: `rpy-ft` or `sd-ft` (the PME operator is F/T).
+    pub model: Model,
+    /// Where lubrication is applied.
+    pub near_field: NearFieldOptions,
+    /// Largest error of a far-field mobility entry the PME operator may leave.
+    pub ewald_tolerance: f64,
+    /// GMRES limits (relative residual of the coupled system, restart, iteration cap).
+    pub solver: GmresOptions,
+    /// The preconditioner.
+    pub preconditioner: Preconditioner,
+}
+
+impl Default for IterativeSdOptions {
+    fn default() -> Self {
+        Self {
+            model: Model::SdFt,
+            near_field: NearFieldOptions::default(),
+            ewald_tolerance: 1e-6,
+            solver: GmresOptions::default(),
+            preconditioner: Preconditioner::default(),
+        }
+    }
+}
+
+/// Why the iterative solve failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IterativeSdError {
+    /// The periodic scene or the PME operator was refused.
+    #[error(transparent)]
+    Periodic(#[from] PeriodicError),
+    /// Only the F/T truncation has a matrix-free periodic mobility.
+    #[error("the iterative periodic solve supports the F/T models (rpy-ft, sd-ft) only, not {0}")]
+    NeedsFt(Model),
+    /// A body's block of the preconditioner is singular.
+    #[error("the preconditioner block of body {0} is singular")]
+    SingularPreconditioner(usize),
+    /// GMRES did not converge (the error carries the residual reached).
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}
+
+/// The SD mobility problem of one periodic configuration, ready to solve.
+pub struct IterativeSd {
+    problem: CoupledProblem,
+    preconditioner: Option<BlockTriangular>,
+    solver: GmresOptions,
+    warnings: Vec<String>,
+}
+
+impl IterativeSd {
+    /// Unwraps and checks the bodies, builds the PME operator and the lubrication
+    /// corrections (pairs by minimum image, images included, as the dense engine) and the
+    /// preconditioner.
+    pub fn new(
+        config: &Configuration,
+        cell: PeriodicCell,
+        options: &IterativeSdOptions,
+    ) -> Result<Self, IterativeSdError> {
+        let model = options.model;
+        let truncation = model.truncation();
+        if truncation != Truncation::Ft {
+            return Err(IterativeSdError::NeedsFt(model));
+        }
+        let bodies = periodic_bodies(config, &cell)?;
+        let pme = PmeOptions {
+            tolerance: options.ewald_tolerance,
+            ..PmeOptions::default()
+        };
+        let mobility = PeriodicOperator::new(cell, &bodies.positions, &pme)?;
+        let pairs = lubrication_pairs(
+            &cell,
+            &bodies.positions,
+            config.body_of(),
+            options.near_field.cutoff_for(truncation),
+            |same| model.lubrication().applies(same),
+        );
+        let corrections = near_field_corrections_at(&pairs, &options.near_field, truncation);
+        let problem = CoupledProblem {
+            mobility,
+            rigid: RigidMap::new(
+                &bodies.positions,
+                config.body_of(),
+                &bodies.centres,
+                truncation.dof(),
+            ),
+            near_field: NearField::new(corrections, bodies.positions.len()),
+        };
+        let preconditioner = match options.preconditioner {
+            Preconditioner::None => None,
+            Preconditioner::BlockTriangular => Some(
+                BlockTriangular::new(&problem)
+                    .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))?,
+            ),
+        };
+        Ok(Self {
+            problem,
+            preconditioner,
+            solver: options.solver,
+            warnings: bodies.warnings,
+        })
+    }
+
+    /// Parameters of the PME far field.
+    pub fn pme_info(&self) -> PmeInfo {
+        self.problem.mobility.info()
+    }
+
+    /// Number of lubricated pairs (images included).
+    pub fn lubricated_pairs(&self) -> usize {
+        self.problem.near_field.pairs().len()
+    }
+
+    /// Warnings about the scene (a cell small against a body, thesis 8.1).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Body velocities `xi` (`[V, W]` per body, about the body centres) under external
+    /// forces and torques `external` (`[F, T]` per body), with how GMRES went.
+    pub fn body_velocities(
+        &self,
+        external: &[f64],
+    ) -> Result<(Vec<f64>, SolveInfo), IterativeSdError> {
+        let spheres = self.problem.rigid.nrows();
+        let bodies = self.problem.rigid.ncols();
+        if external.len() != bodies {
+            return Err(SolveError::Length {
+                expected: bodies,
+                got: external.len(),
+            }
+            .into());
+        }
+        let mut b = vec![0.0; self.problem.len()];
+        b[spheres..].copy_from_slice(external);
+        let mut x = vec![0.0; b.len()];
+        let apply = |v: &[f64], out: &mut [f64]| self.problem.apply(v, out);
+        let info = match &self.preconditioner {
+            None => gmres(
+                apply,
+                |v, out| out.copy_from_slice(v),
+                &b,
+                &mut x,
+                &self.solver,
+            )?,
+            Some(p) => gmres(
+                apply,
+                |v, out| p.apply(&self.problem, v, out),
+                &b,
+                &mut x,
+                &self.solver,
+            )?,
+        };
+        Ok((x.split_off(spheres), info))
+    }
+}

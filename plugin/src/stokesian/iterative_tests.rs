@@ -1,0 +1,187 @@
+//! Tests of the matrix-free periodic SD solve against the dense engine.
+
+use super::*;
+use crate::geometry::Configuration;
+use crate::periodic::{random_suspension, GmresOptions, PeriodicCell, SolveError};
+use crate::random::Rng;
+use crate::stokesian::{Boundary, SdOptions, StokesianSystem};
+use nalgebra::Vector3;
+
+/// Ewald entry tolerance of both far fields (dense Ewald and PME) in the comparisons.
+const EWALD: f64 = 1e-8;
+/// GMRES relative residual in the comparisons.
+const GMRES: f64 = 1e-10;
+
+fn options(model: Model, preconditioner: Preconditioner) -> IterativeSdOptions {
+    IterativeSdOptions {
+        model,
+        near_field: NearFieldOptions::default(),
+        ewald_tolerance: EWALD,
+        solver: GmresOptions {
+            tolerance: GMRES,
+            restart: 60,
+            max_iterations: 600,
+        },
+        preconditioner,
+    }
+}
+
+/// Random external forces and torques, `[F, T]` per body.
+fn loads(bodies: usize, seed: u64) -> Vec<f64> {
+    let mut rng = Rng::new(seed);
+    (0..6 * bodies).map(|_| 2.0 * rng.uniform() - 1.0).collect()
+}
+
+/// A suspension of `n` single spheres at volume fraction `phi`.
+fn suspension(n: usize, phi: f64, seed: u64) -> (Configuration, PeriodicCell) {
+    let side = (n as f64 * 4.0 * std::f64::consts::PI / 3.0 / phi).cbrt();
+    let cell = PeriodicCell::cubic(side).unwrap();
+    let x = random_suspension(n, &cell, 0.05, seed).unwrap();
+    let labels: Vec<i64> = (0..n as i64).collect();
+    (Configuration::new(x, &labels).unwrap(), cell)
+}
+
+/// Four touching-sphere bodies (doublet, bent triplet, planar tetramer, single sphere)
+/// in a cube of side 14, one of them across the boundary.
+fn rigid_bodies() -> (Configuration, PeriodicCell) {
+    let cell = PeriodicCell::cubic(14.0).unwrap();
+    let v = Vector3::new;
+    let positions = vec![
+        // Doublet along x, wrapped across the x = 0 face.
+        v(13.5, 3.0, 3.0),
+        v(1.5, 3.0, 3.0),
+        // Bent triplet.
+        v(7.0, 7.0, 2.0),
+        v(9.0, 7.0, 2.0),
+        v(9.0, 9.0, 2.0),
+        // Planar tetramer (a rhombus of touching spheres).
+        v(4.0, 9.0, 8.0),
+        v(6.0, 9.0, 8.0),
+        v(5.0, 9.0 + 3f64.sqrt(), 8.0),
+        v(7.0, 9.0 + 3f64.sqrt(), 8.0),
+        // Single sphere.
+        v(10.0, 3.0, 10.5),
+    ];
+    let labels = [0, 0, 1, 1, 1, 2, 2, 2, 2, 3];
+    (Configuration::new(positions, &labels).unwrap(), cell)
+}
+
+fn dense_velocities(
+    config: &Configuration,
+    cell: PeriodicCell,
+    model: Model,
+    f: &[f64],
+) -> Vec<f64> {
+    let sd = SdOptions {
+        model,
+        near_field: NearFieldOptions::default(),
+        boundary: Boundary::Periodic {
+            cell,
+            tolerance: EWALD,
+        },
+    };
+    StokesianSystem::new(config, &sd)
+        .unwrap()
+        .body_velocities(f)
+        .unwrap()
+}
+
+/// Largest difference relative to the largest velocity.
+fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()))
+        / scale
+}
+
+/// Tolerance of the comparison with the dense engine. The two far fields differ by at most
+/// `2 EWALD` per entry (each is within `EWALD` of the exact sum), the GMRES residual
+/// leaves `GMRES`; the velocity error is the body mobility (entries `O(1)`, it has the
+/// `1/R` of every near-contact mode, here gaps >= 0.05 so `R <= ~20`) times these, summed
+/// over the `O(N)` entries of a row: `~ 20 (2 N EWALD + GMRES) < 2e-5` at N = 40. A sign
+/// or index error in any of the three operators gives O(1).
+const AGREEMENT: f64 = 2e-5;
+
+#[test]
+fn random_suspensions_agree_with_the_dense_engine() {
+    for (model, seed) in [(Model::RpyFt, 11), (Model::SdFt, 12)] {
+        let (config, cell) = suspension(40, 0.1, seed);
+        let f = loads(config.n_bodies(), seed);
+        let sd = IterativeSd::new(
+            &config,
+            cell,
+            &options(model, Preconditioner::BlockTriangular),
+        )
+        .unwrap();
+        let (xi, info) = sd.body_velocities(&f).unwrap();
+        assert!(info.residual <= GMRES);
+        let dense = dense_velocities(&config, cell, model, &f);
+        let diff = relative_difference(&xi, &dense);
+        assert!(diff < AGREEMENT, "{model}: {diff:e} ({info:?})");
+    }
+}
+
+#[test]
+fn rigid_bodies_agree_with_the_dense_engine() {
+    let (config, cell) = rigid_bodies();
+    let f = loads(config.n_bodies(), 5);
+    for model in [Model::RpyFt, Model::SdFt] {
+        let sd = IterativeSd::new(
+            &config,
+            cell,
+            &options(model, Preconditioner::BlockTriangular),
+        )
+        .unwrap();
+        let (xi, info) = sd.body_velocities(&f).unwrap();
+        let dense = dense_velocities(&config, cell, model, &f);
+        let diff = relative_difference(&xi, &dense);
+        assert!(diff < AGREEMENT, "{model}: {diff:e} ({info:?})");
+    }
+}
+
+#[test]
+fn the_preconditioner_reduces_the_iterations() {
+    let (config, cell) = suspension(40, 0.1, 21);
+    let f = loads(config.n_bodies(), 21);
+    let iterations = |preconditioner| {
+        let sd = IterativeSd::new(&config, cell, &options(Model::SdFt, preconditioner)).unwrap();
+        sd.body_velocities(&f).unwrap().1.iterations
+    };
+    let (plain, preconditioned) = (
+        iterations(Preconditioner::None),
+        iterations(Preconditioner::BlockTriangular),
+    );
+    assert!(
+        preconditioned < plain,
+        "preconditioned {preconditioned} vs plain {plain}"
+    );
+}
+
+#[test]
+fn an_iteration_cap_is_reported_as_an_error() {
+    let (config, cell) = suspension(20, 0.1, 31);
+    let mut opts = options(Model::SdFt, Preconditioner::BlockTriangular);
+    opts.solver.max_iterations = 2;
+    let sd = IterativeSd::new(&config, cell, &opts).unwrap();
+    match sd.body_velocities(&loads(config.n_bodies(), 31)) {
+        Err(IterativeSdError::Solve(SolveError::NotConverged {
+            iterations,
+            residual,
+            ..
+        })) => {
+            assert_eq!(iterations, 2);
+            assert!(residual > GMRES, "{residual:e}");
+        }
+        other => panic!("expected NotConverged, got {other:?}"),
+    }
+}
+
+#[test]
+fn f_ts_models_are_refused() {
+    let (config, cell) = suspension(5, 0.05, 41);
+    assert!(matches!(
+        IterativeSd::new(&config, cell, &options(Model::SdFts, Preconditioner::None)),
+        Err(IterativeSdError::NeedsFt(Model::SdFts))
+    ));
+}

@@ -2,20 +2,31 @@
 //! posed without `M^-1` so that it can be applied matrix-free.
 //!
 //! SD's body resistance is `Sigma^T (M^-1 + Delta) Sigma` (thesis eq. 4.6 projected on
-//! the rigid bodies, eq. 4.8 with the external forces), with `M` the periodic far-field
+//! the rigid bodies; eq. 4.8 with the external forces), with `M` the periodic far-field
 //! mobility, `Delta = sum_pairs (R2B - R2B_inf)` the lubrication corrections and `Sigma`
-//! the rigid map. Calling the far-field sphere forces `lambda = M^-1 Sigma xi` an unknown
-//! gives the equivalent square system in `(lambda, xi)` (6 per sphere, 6 per body)
+//! the rigid map. With the total sphere forces `f` (6 per sphere) and the body velocities
+//! `xi` (6 per body) as unknowns, and `u = Sigma xi`,
 //!
 //! ```text
-//! [ M      -Sigma             ] [lambda]   [ 0     ]
-//! [ Sigma^T  Sigma^T Delta Sigma ] [  xi  ] = [ F_ext ]
+//! [ M        -(I + M Delta) Sigma ] [ f  ]   [ 0     ]
+//! [ Sigma^T   0                   ] [ xi ] = [ F_ext ]
 //! ```
 //!
-//! whose first row says `lambda = M^-1 Sigma xi` and whose second is then
-//! `Sigma^T (M^-1 + Delta) Sigma xi = F_ext`. A product costs one product with `M`
-//! ([`PeriodicOperator::apply`], PME), one with the sparse `Delta` and two with `Sigma`.
-//! The matrix is nonsymmetric (the symmetric-indefinite form has `-M`), hence GMRES.
+//! The first row, `M (f - Delta u) = u`, says that the far field carries the part of the
+//! force lubrication does not (`f - Delta u = M^-1 u`), so `f = (M^-1 + Delta) Sigma xi`;
+//! the second, `Sigma^T f = F_ext`, is then `Sigma^T (M^-1 + Delta) Sigma xi = F_ext`.
+//! This is the `(I + M Delta) u = M f` form of ASD (Sierou & Brady 2001) with the rigid
+//! constraint as a saddle point (as in the rigid multiblob method, Usabiaga et al. 2016).
+//! A product costs one product with `M` ([`PeriodicOperator::apply`], PME) on
+//! `f - Delta u`, one with the sparse `Delta` and two with `Sigma`.
+//!
+//! Why not `[[M, -Sigma], [Sigma^T, Sigma^T Delta Sigma]]` in the far-field forces
+//! `lambda = M^-1 Sigma xi`, which is the same problem: that system has to invert `M`
+//! even for bodies without lubrication, and `M`'s condition number grows with the cell
+//! (its long-wave modes, CG needs 35 to 99 iterations from 250 to 10 000 spheres, see
+//! `docs/performance.md`). Here a lone sphere's answer `xi = M F` needs only products
+//! with `M`, and the preconditioner of [`super::coupled_preconditioner`] finds it in two
+//! iterations whatever `M`'s spectrum.
 
 use super::near_field::PairCorrection;
 use crate::periodic::PeriodicOperator;
@@ -71,7 +82,7 @@ impl NearField {
     }
 }
 
-/// The operator of the coupled system on `x = [lambda, xi]`.
+/// The operator of the coupled system on `x = [f, xi]`.
 pub(crate) struct CoupledProblem {
     pub mobility: PeriodicOperator,
     pub rigid: RigidMap,
@@ -84,20 +95,20 @@ impl CoupledProblem {
         self.rigid.nrows() + self.rigid.ncols()
     }
 
-    /// `out = A x`: `[M lambda - Sigma xi, Sigma^T (lambda + Delta Sigma xi)]`.
+    /// `out = A x`: `[M (f - Delta u) - u, Sigma^T f]` with `u = Sigma xi`.
     pub fn apply(&self, x: &[f64], out: &mut [f64]) {
         let spheres = self.rigid.nrows();
-        let (lambda, xi) = x.split_at(spheres);
+        let (f, xi) = x.split_at(spheres);
         let (velocity_rows, force_rows) = out.split_at_mut(spheres);
-        self.mobility.apply(lambda, velocity_rows);
         let u = self.rigid.apply(xi);
+        let mut far = self.near_field.apply(&u);
+        for (g, fk) in far.iter_mut().zip(f) {
+            *g = fk - *g;
+        }
+        self.mobility.apply(&far, velocity_rows);
         for (row, uk) in velocity_rows.iter_mut().zip(&u) {
             *row -= uk;
         }
-        let mut force = self.near_field.apply(&u);
-        for (f, l) in force.iter_mut().zip(lambda) {
-            *f += l;
-        }
-        force_rows.copy_from_slice(&self.rigid.apply_transpose(&force));
+        force_rows.copy_from_slice(&self.rigid.apply_transpose(f));
     }
 }

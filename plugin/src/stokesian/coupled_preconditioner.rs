@@ -1,28 +1,30 @@
-//! A block upper-triangular right preconditioner for the coupled system of
-//! [`super::coupled`].
+//! A right preconditioner for the coupled system of [`super::coupled`],
+//! `A = [[M, -(I + M Delta) S], [S^T, 0]]` (`S = Sigma`).
 //!
-//! The system `A = [[M, -S], [S^T, D]]` (`S = Sigma`, `D = Sigma^T Delta Sigma`) factors as
-//! `A = [[I, 0], [S^T M^-1, I]] [[M, -S], [0, D + S^T M^-1 S]]` (block LU), so with the
-//! upper factor `P` as right preconditioner `A P^-1` is unit lower triangular and GMRES ends
-//! in two steps (Murphy, Golub & Wathen 2000 for the idea; Saad section 9.3.2). Neither
-//! factor is available without `M^-1`, so both are approximated locally:
+//! `P^-1` is the exact inverse of `A` with `M` replaced by a local `M_tilde` and the
+//! Schur complement `S^T (M_tilde^-1 + Delta) S` by a local `R_tilde`: block elimination
+//! of `A z = r` gives `z_2 = R^-1 (r_2 - S^T M^-1 r_1)` and
+//! `z_1 = M^-1 r_1 + (M^-1 + Delta) S z_2` (with `R = S^T (M^-1 + Delta) S`, SD's body
+//! resistance), so with both approximations exact `A P^-1 = I`, and with `M_tilde = M`
+//! alone the first block row of `A P^-1` is already exact (Saad section 9.3.2 for right
+//! preconditioning; Murphy, Golub & Wathen 2000 for Schur-complement preconditioners of
+//! saddle-point systems). The approximations are:
 //!
-//! - `M ~ M_self`, the isolated-sphere block `diag(1, 3/4)` (the periodic self block
-//!   differs from it by the `O(a/L)` image terms, Hasimoto 1959);
-//! - the Schur complement, SD's body resistance `Sigma^T (M^-1 + Delta) Sigma`, by its
-//!   body-diagonal blocks with `M^-1 ~ M_self^-1`: per body the dense `6 x 6`
-//!   `sum_i P_i^T M_self^-1 P_i` plus the lubrication blocks of that body's own spheres
-//!   (`P_i` the sphere's block of `Sigma`).
+//! - `M_tilde`, the periodic self block of one sphere: the isolated-sphere
+//!   `diag(1, 3/4)` lowered by the `O(a/L)` hindrance of its own images (Hasimoto 1959;
+//!   `1 - 2.837/L` in a cube);
+//! - `R_tilde`, the body-diagonal blocks of `S^T (M_tilde^-1 + Delta) S`: per body the dense
+//!   `6 x 6` `sum_i P_i^T M_tilde^-1 P_i` plus the lubrication blocks between that body's
+//!   own spheres (`P_i` the sphere's block of `Sigma`), inverted once.
 //!
-//! Applying `P^-1` to `(r_1, r_2)`: `z_2 = R_tilde^-1 r_2`, then
-//! `z_1 = M_self^-1 (r_1 + Sigma z_2)`.
+//! A lone sphere without lubrication gets `A P^-1 = [[I, M - M_tilde], [0, I]]`-like
+//! structure (unit block triangular up to `M_tilde`), so GMRES needs about two iterations.
 
 use super::coupled::CoupledProblem;
-use crate::mobility::self_mobility_ft;
 use crate::tensor::FT_DOF;
 use nalgebra::{Matrix6, Vector6};
 
-/// The inverse block upper-triangular approximation `P^-1` of the coupled system.
+/// The approximate inverse `P^-1` of the coupled system.
 pub(crate) struct BlockTriangular {
     /// `M_self^-1`.
     self_resistance: Matrix6<f64>,
@@ -35,11 +37,14 @@ pub(crate) struct BlockTriangular {
 pub(crate) struct SingularBody(pub usize);
 
 impl BlockTriangular {
-    /// Builds and inverts the per-body blocks of `problem`.
-    pub fn new(problem: &CoupledProblem) -> Result<Self, SingularBody> {
-        // The isolated-sphere mobility is diagonal: its inverse is entry-wise.
-        let self_resistance =
-            Matrix6::from_diagonal(&self_mobility_ft().diagonal().map(|m| 1.0 / m));
+    /// Builds and inverts the per-body blocks of `problem` with `self_mobility` the
+    /// periodic self block (diagonal in an orthorhombic cell by its reflection symmetries,
+    /// so inverted entry-wise; rounding off the diagonal is dropped).
+    pub fn new(
+        problem: &CoupledProblem,
+        self_mobility: &Matrix6<f64>,
+    ) -> Result<Self, SingularBody> {
+        let self_resistance = Matrix6::from_diagonal(&self_mobility.diagonal().map(|m| 1.0 / m));
         let rigid = &problem.rigid;
         let body_of = rigid.body_of();
         let mut blocks = vec![Matrix6::zeros(); rigid.ncols() / 6];
@@ -76,21 +81,32 @@ impl BlockTriangular {
         let spheres = problem.rigid.nrows();
         let (r1, r2) = r.split_at(spheres);
         let (z1, z2) = out.split_at_mut(spheres);
-        for ((z, r), inverse) in z2
+        let resist = |v: &[f64], out: &mut [f64]| {
+            for (o, v) in out.chunks_exact_mut(FT_DOF).zip(v.chunks_exact(FT_DOF)) {
+                o.copy_from_slice(
+                    (self.self_resistance * Vector6::from_column_slice(v)).as_slice(),
+                );
+            }
+        };
+        // z_1 <- M_tilde^-1 r_1 (kept), then z_2 = R_tilde^-1 (r_2 - S^T M_tilde^-1 r_1).
+        resist(r1, z1);
+        let projected = problem.rigid.apply_transpose(z1);
+        for (((z, r), p), inverse) in z2
             .chunks_exact_mut(6)
             .zip(r2.chunks_exact(6))
+            .zip(projected.chunks_exact(6))
             .zip(&self.body_inverses)
         {
-            z.copy_from_slice((inverse * Vector6::from_column_slice(r)).as_slice());
+            let rhs = Vector6::from_column_slice(r) - Vector6::from_column_slice(p);
+            z.copy_from_slice((inverse * rhs).as_slice());
         }
+        // z_1 += (M_tilde^-1 + Delta) S z_2.
         let u = problem.rigid.apply(z2);
-        for ((z, r), u) in z1
-            .chunks_exact_mut(FT_DOF)
-            .zip(r1.chunks_exact(FT_DOF))
-            .zip(u.chunks_exact(FT_DOF))
-        {
-            let sum = Vector6::from_column_slice(r) + Vector6::from_column_slice(u);
-            z.copy_from_slice((self.self_resistance * sum).as_slice());
+        let lubrication = problem.near_field.apply(&u);
+        let mut far = vec![0.0; spheres];
+        resist(&u, &mut far);
+        for ((z, a), b) in z1.iter_mut().zip(&far).zip(&lubrication) {
+            *z += a + b;
         }
     }
 }

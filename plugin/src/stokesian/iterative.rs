@@ -18,10 +18,15 @@ use super::near_field::{near_field_corrections_at, NearFieldOptions};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
 use crate::periodic::{
-    gmres, GmresOptions, PeriodicCell, PeriodicError, PeriodicOperator, PmeInfo, PmeOptions,
-    SolveError, SolveInfo,
+    choose_parameters, gmres, EwaldSum, GmresOptions, PeriodicCell, PeriodicError,
+    PeriodicOperator, PmeInfo, PmeOptions, SolveError, SolveInfo,
 };
 use crate::rigid::RigidMap;
+use nalgebra::{Matrix6, Vector3};
+
+/// Entry tolerance of the Ewald sum of the preconditioner's self block (a preconditioner
+/// needs no more).
+const SELF_BLOCK_TOLERANCE: f64 = 1e-4;
 
 /// Which preconditioner GMRES uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -127,7 +132,7 @@ impl IterativeSd {
         let preconditioner = match options.preconditioner {
             Preconditioner::None => None,
             Preconditioner::BlockTriangular => Some(
-                BlockTriangular::new(&problem)
+                BlockTriangular::new(&problem, &periodic_self_mobility(&cell)?)
                     .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))?,
             ),
         };
@@ -191,4 +196,11 @@ impl IterativeSd {
         };
         Ok((x.split_off(spheres), info))
     }
+}
+
+/// The `6 x 6` periodic self mobility of one sphere in `cell` (dense Ewald sum of one block).
+fn periodic_self_mobility(cell: &PeriodicCell) -> Result<Matrix6<f64>, PeriodicError> {
+    let parameters = choose_parameters(cell, SELF_BLOCK_TOLERANCE, None)?;
+    let origin = Vector3::zeros();
+    Ok(EwaldSum::new(*cell, parameters).block(&origin, &origin, true))
 }

@@ -4,7 +4,6 @@ use super::*;
 use crate::geometry::Configuration;
 use crate::periodic::{random_suspension, GmresOptions, PeriodicCell, SolveError};
 use crate::random::Rng;
-use crate::stokesian::{Boundary, SdOptions, StokesianSystem};
 use nalgebra::Vector3;
 
 /// Ewald entry tolerance of both far fields (dense Ewald and PME) in the comparisons.
@@ -142,6 +141,9 @@ fn rigid_bodies_agree_with_the_dense_engine() {
 
 #[test]
 fn the_preconditioner_reduces_the_iterations() {
+    // Measured on this seed: 72 plain, 27 preconditioned (sd-ft, 40 spheres, phi = 0.1, to
+    // 1e-10). Asking for at least a halving leaves margin for rounding and still fails if
+    // the preconditioner is wrong (an inconsistent P^-1 typically stalls GMRES).
     let (config, cell) = suspension(40, 0.1, 21);
     let f = loads(config.n_bodies(), 21);
     let iterations = |preconditioner| {
@@ -153,9 +155,26 @@ fn the_preconditioner_reduces_the_iterations() {
         iterations(Preconditioner::BlockTriangular),
     );
     assert!(
-        preconditioned < plain,
+        2 * preconditioned < plain,
         "preconditioned {preconditioned} vs plain {plain}"
     );
+}
+
+#[test]
+fn lone_spheres_without_lubrication_take_two_iterations() {
+    // For single-sphere bodies and rpy-ft, P^-1 = [[0, I], [-I, M_tilde]] and
+    // A P^-1 = [[I, M - M_tilde], [0, I]], whose minimal polynomial is (z - 1)^2: GMRES
+    // ends after exactly two steps (a third only if rounding left the residual above the
+    // tolerance), whatever the spectrum of M.
+    let (config, cell) = suspension(40, 0.1, 51);
+    let sd = IterativeSd::new(
+        &config,
+        cell,
+        &options(Model::RpyFt, Preconditioner::BlockTriangular),
+    )
+    .unwrap();
+    let info = sd.body_velocities(&loads(config.n_bodies(), 51)).unwrap().1;
+    assert!(info.iterations <= 3, "{info:?}");
 }
 
 #[test]

@@ -204,3 +204,37 @@ fn f_ts_models_are_refused() {
         Err(IterativeSdError::NeedsFt(Model::SdFts))
     ));
 }
+
+#[test]
+fn cell_list_lubrication_pairs_are_the_minimum_image_pairs() {
+    // A cell of side 13.2 >= 3 x cut-off 4 takes the cell-list branch; every pair closer
+    // than the cut-off by minimum image must be found exactly once, with its displacement.
+    let (config, cell) = suspension(60, 0.1, 61);
+    let x = config.positions();
+    let cutoff = 4.0;
+    assert!(cell.min_side() >= 3.0 * cutoff);
+    let mut found: Vec<(usize, usize, Vector3<f64>)> =
+        super::boundary::lubrication_pairs(&cell, x, config.body_of(), cutoff, |_| true)
+            .into_iter()
+            .map(|(i, j, d, own)| {
+                assert!(!own, "single-sphere bodies have no own pairs");
+                (i, j, d)
+            })
+            .collect();
+    found.sort_by_key(|&(i, j, _)| (i, j));
+    let mut expected = Vec::new();
+    for i in 0..x.len() {
+        for j in i + 1..x.len() {
+            let d = cell.minimum_image(&(x[j] - x[i]));
+            if d.norm() < cutoff {
+                expected.push((i, j, d));
+            }
+        }
+    }
+    assert!(!expected.is_empty());
+    assert_eq!(found.len(), expected.len());
+    for (a, b) in found.iter().zip(&expected) {
+        assert_eq!((a.0, a.1), (b.0, b.1));
+        assert!((a.2 - b.2).norm() < 1e-12);
+    }
+}

@@ -17,8 +17,9 @@
 //!   `6 x 6` `sum_i P_i^T M_tilde^-1 P_i` plus the lubrication blocks between that body's
 //!   own spheres (`P_i` the sphere's block of `Sigma`), inverted once.
 //!
-//! A lone sphere without lubrication gets `A P^-1 = [[I, M - M_tilde], [0, I]]`-like
-//! structure (unit block triangular up to `M_tilde`), so GMRES needs about two iterations.
+//! For single-sphere bodies without lubrication `P^-1 = [[0, I], [-I, M_tilde]]` and
+//! `A P^-1 = [[I, M - M_tilde], [0, I]]`, whose minimal polynomial is `(z - 1)^2`: GMRES
+//! ends in two iterations whatever the spectrum of `M`.
 
 use super::coupled::CoupledProblem;
 use crate::tensor::FT_DOF;

@@ -11,6 +11,8 @@
 //!   ([`EwaldSum::dense_fts`]).
 //! - [`PeriodicOperator`]: the F/T mobility matrix-free, real space by cell lists and wave space by
 //!   spectral Ewald ([`pme`], FFT), `O(N log N)`; [`conjugate_gradients`] solves with it.
+//! - [`gmres`]: restarted, right-preconditioned GMRES for nonsymmetric operators (the
+//!   coupled SD problem of [`crate::stokesian::IterativeSd`]).
 //!
 //! Conventions are those of [`crate::mobility`] (units `a = 1`, `6 pi eta = 1`, `V = M F`
 //! with `V = (U, Omega[, -E_inf])` relative to the ambient flow and
@@ -25,6 +27,7 @@ mod dense;
 mod dense_fts;
 mod fft3;
 mod finite_size;
+mod gmres;
 pub mod kernels;
 pub mod kernels_fts;
 mod operator;
@@ -44,8 +47,10 @@ mod tests_fts;
 pub use cell::PeriodicCell;
 pub use dense::{EwaldInfo, EwaldSum};
 pub use finite_size::{carnahan_starling_structure_factor, sangani_mo_corrected_speed};
+pub use gmres::{gmres, GmresOptions};
 pub use operator::{PeriodicOperator, PmeInfo, PmeOptions};
 pub use parameters::{choose_parameters, choose_parameters_for, default_xi, EwaldParameters};
+pub(crate) use real_space::neighbour_lists;
 pub use solve::{conjugate_gradients, SolveError, SolveInfo};
 pub use suspension::{
     barnea_mizrahi_speed, batchelor_speed, mean_settling_speed, pair_level_random_settling_speed,

@@ -85,8 +85,6 @@ pub(super) fn sd_error(error: SdError) -> ProtocolError {
         SdError::TooLarge { .. } => ErrorCode::TooLarge,
         SdError::Periodic(PeriodicError::ImageOverlap { .. }) => ErrorCode::Overlap,
         SdError::Periodic(_) => ErrorCode::BadHeader,
-        // Not produced by the dense periodic path the service uses.
-        SdError::PeriodicNeedsFt => ErrorCode::Unsupported,
         SdError::StrainNeedsStresslets | SdError::Length { .. } => ErrorCode::Internal,
     };
     ProtocolError::new(code, error.to_string())

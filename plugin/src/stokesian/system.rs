@@ -67,11 +67,6 @@ pub enum SdError {
     /// unreachable Ewald tolerance).
     #[error(transparent)]
     Periodic(#[from] PeriodicError),
-    /// The matrix-free periodic far field (particle-mesh Ewald, [`crate::periodic::PeriodicOperator`])
-    /// is implemented for the F/T truncation only; the dense periodic far field takes F/T
-    /// and F/T/S models. Not produced by the dense engine path.
-    #[error("the matrix-free periodic far field supports the F/T models (rpy-ft, sd-ft) only; F/T/S models use the dense Ewald sum")]
-    PeriodicNeedsFt,
     /// An input vector has the wrong length.
     #[error("expected {expected} values, got {got}")]
     Length {
@@ -127,11 +122,7 @@ impl StokesianSystem {
         let body_of = config.body_of();
         // Whether a pair of spheres of one body (`same`) or of different bodies (or a body
         // and an image) gets the near-field correction.
-        let lubricate = |same: bool| match model.lubrication() {
-            Lubrication::None => false,
-            Lubrication::AllPairs => true,
-            Lubrication::BetweenBodies => !same,
-        };
+        let lubricate = |same: bool| model.lubrication().applies(same);
         let same_body = |i: usize, j: usize| body_of[i] == body_of[j];
         let not_pd = |index| SdError::FarFieldNotPositiveDefinite { index };
         let (rigid, far_field, near_field, ewald, warnings) = match &options.boundary {

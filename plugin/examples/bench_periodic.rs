@@ -19,7 +19,6 @@ use easd::periodic::{
     PeriodicOperator, PmeOptions,
 };
 use easd::random::Rng;
-use std::process::Command;
 
 const PHI: f64 = 0.1;
 const TOLERANCE: f64 = 1e-6;
@@ -98,49 +97,30 @@ fn main() {
         );
         return;
     }
-    let sizes: Vec<usize> = args
-        .get(1)
-        .map_or("1000,10000".into(), |s| s.clone())
-        .split(',')
-        .map(|s| s.parse().expect("N"))
-        .collect();
+    let sizes = common::sizes(args.get(1), "1000,10000");
     let repeats: usize = args.get(2).map_or(3, |s| s.parse().expect("REPEATS"));
     let dense_max: usize = args.get(3).map_or(2000, |s| s.parse().expect("DENSE_MAX"));
     let cg_max: usize = args.get(4).map_or(20000, |s| s.parse().expect("CG_MAX"));
     println!("phi = {PHI}, tolerance {TOLERANCE:e}, best of {repeats}\n");
     println!("| N | method | build (s) | M f (s) | CG solve (s) | CG iterations | grid | peak memory (MiB) |");
     println!("|---|---|---|---|---|---|---|---|");
-    let exe = std::env::current_exe().expect("own path");
     let mut fit = Vec::new();
     for &n in &sizes {
         for case in ["pme", "dense"] {
             if case == "dense" && n > dense_max {
                 continue;
             }
-            let out = Command::new(&exe)
-                .args([
-                    "--child",
-                    case,
-                    &n.to_string(),
-                    &repeats.to_string(),
-                    if n <= cg_max { "solve" } else { "no-solve" },
-                ])
-                .output()
-                .expect("child runs");
-            let text = String::from_utf8_lossy(&out.stdout);
-            let v: Vec<f64> = text
-                .split_whitespace()
-                .map(|t| t.parse().unwrap_or(f64::NAN))
-                .collect();
-            if v.len() < 6 {
-                println!(
-                    "| {n} | {case} | failed: {} |",
-                    String::from_utf8_lossy(&out.stderr).trim()
-                );
-                continue;
-            }
+            let solve = if n <= cg_max { "solve" } else { "no-solve" };
+            let child = [case, &n.to_string(), &repeats.to_string(), solve];
+            let v = match common::child_numbers(&child, 6) {
+                Ok(v) => v,
+                Err(stderr) => {
+                    println!("| {n} | {case} | failed: {stderr} |");
+                    continue;
+                }
+            };
             if case == "pme" {
-                fit.push(((n as f64).ln(), v[1].ln()));
+                fit.push((n as f64, v[1]));
             }
             println!(
                 "| {n} | {case} | {:.3} | {:.4} | {} | {} | {} | {:.0} |",
@@ -165,12 +145,8 @@ fn main() {
             );
         }
     }
-    if fit.len() >= 2 {
-        let m = fit.len() as f64;
-        let (sx, sy) = fit.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
-        let (mx, my) = (sx / m, sy / m);
-        let slope = fit.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
-            / fit.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
-        println!("\nPME product time ~ N^{slope:.2} (least squares over the PME rows)");
-    }
+    println!(
+        "\nPME product time ~ N^{:.2} (least squares over the PME rows)",
+        common::scaling_exponent(&fit)
+    );
 }

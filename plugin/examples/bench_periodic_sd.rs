@@ -23,7 +23,6 @@ use easd::stokesian::{
     Boundary, IterativeSd, IterativeSdOptions, Model, NearFieldOptions, Preconditioner, SdOptions,
     StokesianSystem,
 };
-use std::process::Command;
 use std::time::Instant;
 
 const PHI: f64 = 0.1;
@@ -121,12 +120,7 @@ fn main() {
         child(&args[2], args[3].parse().expect("N"), cutoff);
         return;
     }
-    let sizes: Vec<usize> = args
-        .get(1)
-        .map_or("1000,10000".into(), |s| s.clone())
-        .split(',')
-        .map(|s| s.parse().expect("N"))
-        .collect();
+    let sizes = common::sizes(args.get(1), "1000,10000");
     let cutoff: Option<f64> = args
         .get(2)
         .and_then(|s| (s != "default").then(|| s.parse().expect("CUTOFF")));
@@ -137,7 +131,6 @@ fn main() {
     );
     println!("| N | method | build + solve (s) | GMRES iterations | lubricated pairs | peak memory (MiB) | difference to dense |");
     println!("|---|---|---|---|---|---|---|");
-    let exe = std::env::current_exe().expect("own path");
     let mut fit = Vec::new();
     let mut csv = Vec::new();
     for &n in &sizes {
@@ -145,24 +138,15 @@ fn main() {
             if case == "dense" && n > dense_max {
                 continue;
             }
-            let out = Command::new(&exe)
-                .args(["--child", case, &n.to_string(), &cutoff_name])
-                .output()
-                .expect("child runs");
-            let text = String::from_utf8_lossy(&out.stdout);
-            let v: Vec<f64> = text
-                .split_whitespace()
-                .map(|t| t.parse().unwrap_or(f64::NAN))
-                .collect();
-            if v.len() < 5 {
-                println!(
-                    "| {n} | {case} | failed: {} |",
-                    String::from_utf8_lossy(&out.stderr).trim()
-                );
-                continue;
-            }
+            let v = match common::child_numbers(&[case, &n.to_string(), &cutoff_name], 5) {
+                Ok(v) => v,
+                Err(stderr) => {
+                    println!("| {n} | {case} | failed: {stderr} |");
+                    continue;
+                }
+            };
             if case == "iterative" {
-                fit.push(((n as f64).ln(), v[0].ln()));
+                fit.push((n as f64, v[0]));
             }
             println!(
                 "| {n} | {case} | {:.3} | {} | {} | {:.0} | {} |",
@@ -190,14 +174,8 @@ fn main() {
     for row in &csv {
         println!("{row}");
     }
-    if fit.len() >= 2 {
-        let m = fit.len() as f64;
-        let (sx, sy) = fit.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
-        let (mx, my) = (sx / m, sy / m);
-        let slope = fit.iter().map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
-            / fit.iter().map(|(x, _)| (x - mx).powi(2)).sum::<f64>();
-        println!(
-            "\niterative build + solve time ~ N^{slope:.2} (least squares over the iterative rows)"
-        );
-    }
+    println!(
+        "\niterative build + solve time ~ N^{:.2} (least squares over the iterative rows)",
+        common::scaling_exponent(&fit)
+    );
 }

@@ -24,3 +24,37 @@ pub fn peak_memory_mib() -> f64 {
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
+
+/// Comma-separated sphere counts from a command-line argument (`default` when absent).
+pub fn sizes(arg: Option<&String>, default: &str) -> Vec<usize> {
+    arg.map_or(default, |s| s.as_str())
+        .split(',')
+        .map(|s| s.parse().expect("sizes are comma-separated integers"))
+        .collect()
+}
+
+/// Runs this example again as `EXE --child ARGS...` (a fresh process, so the peak memory it
+/// reports is its own) and parses the whitespace-separated numbers it prints; `Err` holds
+/// its standard error when it printed fewer than `at_least` numbers.
+pub fn child_numbers(args: &[&str], at_least: usize) -> Result<Vec<f64>, String> {
+    let exe = std::env::current_exe().expect("own path");
+    let out = std::process::Command::new(exe)
+        .arg("--child")
+        .args(args)
+        .output()
+        .expect("child runs");
+    let values: Vec<f64> = String::from_utf8_lossy(&out.stdout)
+        .split_whitespace()
+        .map(|t| t.parse().unwrap_or(f64::NAN))
+        .collect();
+    if values.len() < at_least {
+        return Err(String::from_utf8_lossy(&out.stderr).trim().to_owned());
+    }
+    Ok(values)
+}
+
+/// Least-squares exponent `p` of `t ~ N^p` over `(N, t)` points (NaN for fewer than two).
+pub fn scaling_exponent(points: &[(f64, f64)]) -> f64 {
+    let (x, y): (Vec<f64>, Vec<f64>) = points.iter().copied().unzip();
+    easd::characterize::fit_power_law(&x, &y).map_or(f64::NAN, |fit| fit.exponent)
+}

@@ -13,7 +13,8 @@ fn sum_for(cell: PeriodicCell, tolerance: f64, xi: Option<f64>) -> EwaldSum {
     EwaldSum::new(cell, choose_parameters(&cell, tolerance, xi).unwrap())
 }
 
-fn max_difference(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+/// Largest entry-wise difference of two matrices (shared with the F/T/S tests).
+pub(super) fn max_difference(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
     let mut worst = 0.0f64;
     for c in 0..a.ncols() {
         for r in 0..a.nrows() {
@@ -53,7 +54,9 @@ fn one_sphere_in_a_cube_has_hasimotos_mobility() {
     }
 }
 
-fn scene(cell: &PeriodicCell, n: usize, seed: u64) -> Vec<Vector3<f64>> {
+/// A seeded random suspension with surface gaps of at least 0.1 (shared with the F/T/S
+/// tests).
+pub(super) fn scene(cell: &PeriodicCell, n: usize, seed: u64) -> Vec<Vector3<f64>> {
     random_suspension(n, cell, 0.1, seed).unwrap()
 }
 

@@ -2,10 +2,10 @@
 //! free-space limit, symmetry, positive definiteness, agreement with the F/T sum, frame
 //! invariance and the error estimate.
 
+use super::tests::{max_difference, scene};
 use super::*;
 use crate::mobility::{pair_mobility_fts, self_mobility_fts, BlockFts, Truncation};
 use crate::tensor::{FTS_DOF, FT_DOF};
-use faer::Mat;
 use nalgebra::{DMatrix, Vector3};
 
 fn sum_for(cell: PeriodicCell, tolerance: f64, xi: Option<f64>) -> EwaldSum {
@@ -13,20 +13,6 @@ fn sum_for(cell: PeriodicCell, tolerance: f64, xi: Option<f64>) -> EwaldSum {
         cell,
         choose_parameters_for(&cell, tolerance, xi, Truncation::Fts).unwrap(),
     )
-}
-
-fn max_difference(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
-    let mut worst = 0.0f64;
-    for c in 0..a.ncols() {
-        for r in 0..a.nrows() {
-            worst = worst.max((a[(r, c)] - b[(r, c)]).abs());
-        }
-    }
-    worst
-}
-
-fn scene(cell: &PeriodicCell, n: usize, seed: u64) -> Vec<Vector3<f64>> {
-    random_suspension(n, cell, 0.1, seed).unwrap()
 }
 
 #[test]

@@ -19,6 +19,27 @@ const COLOURS: [&str; 6] = [
     "grey",
 ];
 
+/// Legend text for a CSV method name (`iterative-rc6`: the GMRES SD solve with a 6 a
+/// lubrication cut-off; `rcdefault` is the model's default, 12 a for sd-ft).
+fn describe(method: &str) -> String {
+    let cutoff = |rc: &str| {
+        if rc == "default" {
+            "12".to_owned()
+        } else {
+            rc.to_owned()
+        }
+    };
+    match method.split_once("-rc") {
+        Some(("iterative", rc)) => format!("SD solve, GMRES + PME, lubrication {} a", cutoff(rc)),
+        Some(("dense", rc)) => format!("SD solve, dense Ewald, lubrication {} a", cutoff(rc)),
+        _ => match method {
+            "pme-product" => "one PME product M f".to_owned(),
+            "dense-ewald-product" => "one dense Ewald product M f".to_owned(),
+            other => other.to_owned(),
+        },
+    }
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let csv = PathBuf::from(
         std::env::args()
@@ -46,8 +67,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .flatten()
             .map(|f| (f.prefactor, f.exponent));
         let label = match fit {
-            Some((_, exponent)) => format!("{method}: N^{exponent:.2}"),
-            None => method,
+            Some((_, exponent)) => format!("{}: N^{exponent:.2}", describe(&method)),
+            None => describe(&method),
         };
         println!("{label}");
         series.push(Series {

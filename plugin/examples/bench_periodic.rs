@@ -145,8 +145,10 @@ fn main() {
             );
         }
     }
-    println!(
-        "\nPME product time ~ N^{:.2} (least squares over the PME rows)",
-        common::scaling_exponent(&fit)
-    );
+    if fit.len() >= 2 {
+        println!(
+            "\nPME product time ~ N^{:.2} (least squares over the PME rows)",
+            common::scaling_exponent(&fit)
+        );
+    }
 }

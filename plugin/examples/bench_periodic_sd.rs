@@ -1,4 +1,4 @@
-//! Benchmark (not a test): the periodic SD mobility solve (sd-ft) of a settling random
+//! Benchmark (not a test): the periodic SD mobility solve (sd-ft, or rpy-ft) of a settling random
 //! suspension, every sphere its own body and the same force `(0, 0, -1)` on each, at
 //! volume fraction 0.1: the matrix-free iterative solve ([`easd::stokesian::IterativeSd`],
 //! PME far field, GMRES to relative residual 1e-3) against the dense engine
@@ -8,9 +8,9 @@
 //! memory (VmHWM) is its own. The dense child also runs the iterative solve and prints the
 //! largest velocity difference between the two, relative to the largest velocity.
 //!
-//! `cargo run --release -p easd --example bench_periodic_sd [-- N1,N2,... [CUTOFF [DENSE_MAX]]]`
+//! `cargo run --release -p easd --example bench_periodic_sd [-- N1,N2,... [CUTOFF [DENSE_MAX [MODEL]]]]`
 //! (defaults `1000,10000`, the engine's lubrication cut-off (12 a for F/T), dense only up to
-//! DENSE_MAX = 2000 spheres). Prints a Markdown table, the same rows as CSV
+//! DENSE_MAX = 2000 spheres, MODEL `sd-ft`; `rpy-ft` is the far-field-only problem). Prints a Markdown table, the same rows as CSV
 //! (`n,method,seconds,iterations,peak_mib`) and the fitted exponent of the iterative time.
 
 mod common;
@@ -53,10 +53,10 @@ fn near_field(cutoff: Option<f64>) -> NearFieldOptions {
 }
 
 /// The iterative solve: `(velocities, seconds, iterations, lubricated pairs)`.
-fn iterative(n: usize, cutoff: Option<f64>) -> (Vec<f64>, f64, usize, usize) {
+fn iterative(model: Model, n: usize, cutoff: Option<f64>) -> (Vec<f64>, f64, usize, usize) {
     let (config, cell) = scene(n);
     let options = IterativeSdOptions {
-        model: Model::SdFt,
+        model,
         near_field: near_field(cutoff),
         ewald_tolerance: EWALD_TOLERANCE,
         solver: GmresOptions {
@@ -78,16 +78,16 @@ fn iterative(n: usize, cutoff: Option<f64>) -> (Vec<f64>, f64, usize, usize) {
 }
 
 /// Child: one case; prints `seconds iterations pairs peak_mib error`.
-fn child(case: &str, n: usize, cutoff: Option<f64>) {
+fn child(model: Model, case: &str, n: usize, cutoff: Option<f64>) {
     match case {
         "iterative" => {
-            let (_, seconds, iterations, pairs) = iterative(n, cutoff);
+            let (_, seconds, iterations, pairs) = iterative(model, n, cutoff);
             println!("{seconds} {iterations} {pairs} {} nan", peak_memory_mib());
         }
         _ => {
             let (config, cell) = scene(n);
             let options = SdOptions {
-                model: Model::SdFt,
+                model,
                 near_field: near_field(cutoff),
                 boundary: Boundary::Periodic {
                     cell,
@@ -101,7 +101,7 @@ fn child(case: &str, n: usize, cutoff: Option<f64>) {
                 .expect("dense solve");
             let seconds = start.elapsed().as_secs_f64();
             let peak = peak_memory_mib();
-            let (xi, ..) = iterative(n, cutoff);
+            let (xi, ..) = iterative(model, n, cutoff);
             let scale = dense.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let error = xi
                 .iter()
@@ -117,7 +117,8 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() > 1 && args[1] == "--child" {
         let cutoff = args[4].parse().ok();
-        child(&args[2], args[3].parse().expect("N"), cutoff);
+        let model = args[5].parse().expect("MODEL");
+        child(model, &args[2], args[3].parse().expect("N"), cutoff);
         return;
     }
     let sizes = common::sizes(args.get(1), "1000,10000");
@@ -126,8 +127,14 @@ fn main() {
         .and_then(|s| (s != "default").then(|| s.parse().expect("CUTOFF")));
     let dense_max: usize = args.get(3).map_or(2000, |s| s.parse().expect("DENSE_MAX"));
     let cutoff_name = cutoff.map_or("default".to_string(), |c| c.to_string());
+    let model: Model = args
+        .get(4)
+        .map_or("sd-ft", |s| s.as_str())
+        .parse()
+        .expect("MODEL");
+    let model_name = model.to_string();
     println!(
-        "sd-ft, phi = {PHI}, min gap {MIN_GAP}, Ewald tolerance {EWALD_TOLERANCE:e}, GMRES tolerance {SOLVER_TOLERANCE:e}, lubrication cut-off {cutoff_name}\n"
+        "{model}, phi = {PHI}, min gap {MIN_GAP}, Ewald tolerance {EWALD_TOLERANCE:e}, GMRES tolerance {SOLVER_TOLERANCE:e}, lubrication cut-off {cutoff_name}\n"
     );
     println!("| N | method | build + solve (s) | GMRES iterations | lubricated pairs | peak memory (MiB) | difference to dense |");
     println!("|---|---|---|---|---|---|---|");
@@ -138,7 +145,10 @@ fn main() {
             if case == "dense" && n > dense_max {
                 continue;
             }
-            let v = match common::child_numbers(&[case, &n.to_string(), &cutoff_name], 5) {
+            let v = match common::child_numbers(
+                &[case, &n.to_string(), &cutoff_name, &model_name],
+                5,
+            ) {
                 Ok(v) => v,
                 Err(stderr) => {
                     println!("| {n} | {case} | failed: {stderr} |");
@@ -165,7 +175,7 @@ fn main() {
                 }
             );
             csv.push(format!(
-                "{n},{case}-rc{cutoff_name},{:.4},{},{:.0}",
+                "{n},{case}-{model}-rc{cutoff_name},{:.4},{},{:.0}",
                 v[0], v[1], v[3]
             ));
         }
@@ -174,8 +184,10 @@ fn main() {
     for row in &csv {
         println!("{row}");
     }
-    println!(
-        "\niterative build + solve time ~ N^{:.2} (least squares over the iterative rows)",
-        common::scaling_exponent(&fit)
-    );
+    if fit.len() >= 2 {
+        println!(
+            "\niterative build + solve time ~ N^{:.2} (least squares over the iterative rows)",
+            common::scaling_exponent(&fit)
+        );
+    }
 }

@@ -19,25 +19,28 @@ const COLOURS: [&str; 6] = [
     "grey",
 ];
 
-/// Legend text for a CSV method name (`iterative-rc6`: the GMRES SD solve with a 6 a
-/// lubrication cut-off; `rcdefault` is the model's default, 12 a for sd-ft).
+/// Legend text for a CSV method name: `CASE-MODEL-rcCUTOFF` for the mobility solves
+/// (`iterative-sd-ft-rc6`: GMRES with PME and a 6 a lubrication cut-off; `rcdefault` is
+/// the model's default, 12 a for sd-ft), `pme-product` and `dense-ewald-product`.
 fn describe(method: &str) -> String {
-    let cutoff = |rc: &str| {
-        if rc == "default" {
-            "12".to_owned()
-        } else {
-            rc.to_owned()
-        }
-    };
-    match method.split_once("-rc") {
-        Some(("iterative", rc)) => format!("SD solve, GMRES + PME, lubrication {} a", cutoff(rc)),
-        Some(("dense", rc)) => format!("SD solve, dense Ewald, lubrication {} a", cutoff(rc)),
-        _ => match method {
+    let Some((case_model, rc)) = method.rsplit_once("-rc") else {
+        return match method {
             "pme-product" => "one PME product M f".to_owned(),
             "dense-ewald-product" => "one dense Ewald product M f".to_owned(),
             other => other.to_owned(),
-        },
+        };
+    };
+    let (case, model) = case_model.split_once('-').unwrap_or((case_model, ""));
+    let solver = if case == "iterative" {
+        "GMRES + PME"
+    } else {
+        "dense Ewald"
+    };
+    if model == "rpy-ft" {
+        return format!("{model} solve, {solver}");
     }
+    let cutoff = if rc == "default" { "12" } else { rc };
+    format!("{model} solve, {solver}, lubrication {cutoff} a")
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

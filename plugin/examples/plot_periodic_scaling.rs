@@ -10,13 +10,15 @@ use easd::render::{log_log_plot_svg, Series};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-const COLOURS: [&str; 6] = [
+const COLOURS: [&str; 8] = [
     "steelblue",
     "firebrick",
     "darkgreen",
     "darkorange",
     "purple",
     "grey",
+    "black",
+    "teal",
 ];
 
 /// Legend text for a CSV method name: `CASE-MODEL-rcCUTOFF` for the mobility solves

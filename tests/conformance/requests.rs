@@ -297,3 +297,75 @@ fn one_sphere_in_a_periodic_cell_follows_hasimoto() {
         );
     }
 }
+
+#[test]
+fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
+    // Periodic F/T mobility requests of `ITERATIVE_FROM_SPHERES` spheres or more are solved
+    // matrix-free (PME + GMRES). Lowering the threshold runs a small scene both ways: the
+    // answers agree to 1e-6 of the largest velocity (both Ewald sums within 1e-8 per
+    // entry, GMRES to 1e-10, amplified by at most ~20 at gaps >= 0.05, and the gaps here
+    // are >= 2 a; see stokesian/iterative_tests.rs), and the reply names the iterations.
+    let side = 14.0;
+    let mut entries = Vec::new();
+    let mut rng = easd::random::Rng::new(6);
+    for b in 0..8u64 {
+        // Doublets on a 2 x 2 x 2 lattice of sites, randomly shifted and oriented.
+        let site = [(b & 1) as f64, ((b >> 1) & 1) as f64, ((b >> 2) & 1) as f64];
+        let centre = site.map(|s| 3.5 + 7.0 * s + (rng.uniform() - 0.5));
+        let axis = nalgebra::Vector3::from_fn(|_, _| rng.uniform() - 0.5).normalize();
+        for (k, sign) in [-1.0, 1.0].into_iter().enumerate() {
+            let x = std::array::from_fn(|i| centre[i] + sign * axis[i]);
+            entries.push(sphere(2 * b + k as u64, b, x, [0.0, 0.0, -1e-12]));
+        }
+    }
+    entries.extend((0..8).map(body));
+    let mut request = header(RequestKind::Mobility);
+    request.boundary = 1;
+    request.box_length = side * RADIUS;
+    request.model = easd_protocol::ModelCode::SdFt as u32;
+    let (mut iterative, mut dense) = (Vec::new(), Vec::new());
+    let reply =
+        easd::service::Engine::with_iterative_from(1).handle(&request, &entries, &mut iterative);
+    assert_eq!(
+        reply.header.status,
+        Status::Ok as u32,
+        "{}",
+        reply.header.message_text()
+    );
+    assert!(
+        reply.header.message_text().contains("GMRES"),
+        "{}",
+        reply.header.message_text()
+    );
+    let reply = easd::service::Engine::with_iterative_from(usize::MAX)
+        .handle(&request, &entries, &mut dense);
+    assert_eq!(
+        reply.header.status,
+        Status::Ok as u32,
+        "{}",
+        reply.header.message_text()
+    );
+    let scale = dense
+        .iter()
+        .flat_map(|e| e.velocity)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for (i, d) in iterative.iter().zip(&dense) {
+        for k in 0..3 {
+            assert!(
+                relative(i.velocity[k], d.velocity[k], scale) < 1e-6,
+                "entry {}: {:?} vs {:?}",
+                d.id,
+                i.velocity,
+                d.velocity
+            );
+            let force_scale = 1e-12;
+            assert!(
+                (i.force[k] - d.force[k]).abs() < 1e-6 * force_scale,
+                "entry {}: force {:?} vs {:?}",
+                d.id,
+                i.force,
+                d.force
+            );
+        }
+    }
+}

@@ -10,11 +10,16 @@
 
 use super::advance::advance_scene;
 use super::body_cache::BodyCache;
-use super::scene_loads::{external_loads, map_geometry_error, model_for, per_body, sd_error};
+use super::scene_loads::{
+    external_loads, iterative_error, map_geometry_error, model_for, per_body, sd_error,
+};
 use crate::dynamics::{settle, SettleOptions};
 use crate::geometry::Configuration;
-use crate::periodic::PeriodicCell;
-use crate::stokesian::{Boundary, SdOptions, StokesianSystem};
+use crate::mobility::Truncation;
+use crate::periodic::{GmresOptions, PeriodicCell};
+use crate::stokesian::{
+    Boundary, IterativeSd, IterativeSdOptions, Model, SdOptions, StokesianSystem,
+};
 use easd_protocol::limits::MAX_SPHERES;
 use easd_protocol::units::Scales;
 use easd_protocol::{
@@ -44,17 +49,41 @@ pub struct Reply {
     pub shutdown: bool,
 }
 
+/// Periodic mobility requests of at least this many spheres with an F/T model are solved
+/// matrix-free ([`IterativeSd`]: PME far field, GMRES), smaller ones densely. The
+/// iterative solve is already the cheaper from about 250 spheres (docs/performance.md);
+/// below 1 000 the dense one is kept for its exactness (Cholesky, no residual).
+pub const ITERATIVE_FROM_SPHERES: usize = 1000;
+
+/// Relative residual the service asks of GMRES in a matrix-free periodic solve.
+const GMRES_TOLERANCE: f64 = 1e-10;
+
 /// The engine behind a service: stateless apart from its cache of single-body
 /// resistances, keyed by body-frame geometry (never by host labels).
-#[derive(Default)]
 pub struct Engine {
     cache: BodyCache,
+    iterative_from: usize,
+}
+
+impl Default for Engine {
+    fn default() -> Self {
+        Self::with_iterative_from(ITERATIVE_FROM_SPHERES)
+    }
 }
 
 impl Engine {
     /// A new engine with an empty cache.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An engine that solves periodic F/T mobility requests of `spheres` or more spheres
+    /// matrix-free (the default is [`ITERATIVE_FROM_SPHERES`]).
+    pub fn with_iterative_from(spheres: usize) -> Self {
+        Self {
+            cache: BodyCache::default(),
+            iterative_from: spheres,
+        }
     }
 
     /// Answers one request; `out` receives the response entries. Never panics: a failure
@@ -148,6 +177,12 @@ impl Engine {
                 let solution = if config.n_bodies() == 1 && !periodic {
                     self.cache
                         .mobility(&config, &scene.orientation[0], &external, model)?
+                } else if let (Boundary::Periodic { cell, .. }, Truncation::Ft, true) = (
+                    options.boundary,
+                    model.truncation(),
+                    config.len() >= self.iterative_from,
+                ) {
+                    iterative_mobility(&config, cell, model, &external, header)?
                 } else {
                     let system = system(&config, &options, header)?;
                     let xi = system.body_velocities(&external).map_err(sd_error)?;
@@ -182,8 +217,7 @@ impl Engine {
 }
 
 /// The wire code of the model used.
-fn model_code(model: crate::stokesian::Model) -> u32 {
-    use crate::stokesian::Model;
+fn model_code(model: Model) -> u32 {
     (match model {
         Model::RpyFt => ModelCode::RpyFt,
         Model::RpyFts => ModelCode::RpyFts,
@@ -207,6 +241,42 @@ fn boundary_for(scene: &Scene) -> Result<Boundary, ProtocolError> {
             tolerance: EWALD_TOLERANCE,
         }),
     }
+}
+
+/// The periodic mobility problem solved matrix-free; the response message reports the
+/// GMRES iterations and residual (and the scene's warnings, with a Warning status).
+fn iterative_mobility(
+    config: &Configuration,
+    cell: PeriodicCell,
+    model: Model,
+    external: &[f64],
+    header: &mut ResponseHeader,
+) -> Result<Solution, ProtocolError> {
+    let options = IterativeSdOptions {
+        model,
+        ewald_tolerance: EWALD_TOLERANCE,
+        solver: GmresOptions {
+            tolerance: GMRES_TOLERANCE,
+            ..GmresOptions::default()
+        },
+        ..IterativeSdOptions::default()
+    };
+    let sd = IterativeSd::new(config, cell, &options).map_err(iterative_error)?;
+    let solution = sd.solve(external).map_err(iterative_error)?;
+    let mut message = format!(
+        "matrix-free periodic solve: {} GMRES iterations, relative residual {:.1e}",
+        solution.info.iterations, solution.info.residual
+    );
+    if !sd.warnings().is_empty() {
+        header.status = Status::Warning as u32;
+        message = format!("{}; {message}", sd.warnings().join("; "));
+    }
+    header.set_message(&message);
+    Ok(Solution {
+        xi: solution.xi,
+        force: solution.loads.force,
+        torque: solution.loads.torque,
+    })
 }
 
 /// Builds the SD operator; its warnings (e.g. a periodic cell under 3 l_max, thesis 8.1)

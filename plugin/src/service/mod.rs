@@ -7,5 +7,5 @@ mod engine;
 mod scene_loads;
 mod serve;
 
-pub use engine::{Engine, Reply};
+pub use engine::{Engine, Reply, ITERATIVE_FROM_SPHERES};
 pub use serve::{serve, ServeError, ServeSummary};

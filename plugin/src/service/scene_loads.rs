@@ -2,8 +2,8 @@
 //! body, and engine errors as protocol errors that name the host's ids.
 
 use crate::geometry::{Configuration, GeometryError};
-use crate::periodic::PeriodicError;
-use crate::stokesian::{Model, SdError};
+use crate::periodic::{PeriodicError, SolveError};
+use crate::stokesian::{IterativeSdError, Model, SdError};
 use easd_protocol::{ErrorCode, ModelCode, ProtocolError, Scene};
 use nalgebra::Vector3;
 
@@ -88,4 +88,24 @@ pub(super) fn sd_error(error: SdError) -> ProtocolError {
         SdError::StrainNeedsStresslets | SdError::Length { .. } => ErrorCode::Internal,
     };
     ProtocolError::new(code, error.to_string())
+}
+
+/// A failed matrix-free periodic solve as a protocol error: non-convergence is
+/// `NonConvergence` (with the residual reached), scene refusals map as in [`sd_error`].
+pub(super) fn iterative_error(error: IterativeSdError) -> ProtocolError {
+    match error {
+        IterativeSdError::Periodic(e) => sd_error(SdError::Periodic(e)),
+        IterativeSdError::Solve(e @ SolveError::NotConverged { .. }) => {
+            ProtocolError::new(ErrorCode::NonConvergence, e.to_string())
+        }
+        IterativeSdError::TooManyPairs { .. } => {
+            ProtocolError::new(ErrorCode::TooLarge, error.to_string())
+        }
+        IterativeSdError::SingularPreconditioner(_) => {
+            ProtocolError::new(ErrorCode::ModelFailure, error.to_string())
+        }
+        IterativeSdError::NeedsFt(_) | IterativeSdError::Solve(_) => {
+            ProtocolError::new(ErrorCode::Internal, error.to_string())
+        }
+    }
 }

@@ -15,6 +15,7 @@ use super::coupled::{CoupledProblem, NearField};
 use super::coupled_preconditioner::{BlockTriangular, SingularBody};
 use super::model::Model;
 use super::near_field::{near_field_corrections_at, NearFieldOptions};
+use super::system::{SphereLoads, MAX_DENSE_BYTES};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
 use crate::periodic::{
@@ -22,6 +23,7 @@ use crate::periodic::{
     PeriodicOperator, PmeInfo, PmeOptions, SolveError, SolveInfo,
 };
 use crate::rigid::RigidMap;
+use crate::tensor::FT_DOF;
 use nalgebra::{Matrix6, Vector3};
 
 /// Entry tolerance of the Ewald sum of the preconditioner's self block (a preconditioner
@@ -75,6 +77,15 @@ pub enum IterativeSdError {
     /// Only the F/T truncation has a matrix-free periodic mobility.
     #[error("the iterative periodic solve supports the F/T models (rpy-ft, sd-ft) only, not {0}")]
     NeedsFt(Model),
+    /// The lubrication blocks would exceed [`MAX_DENSE_BYTES`] (checked before any is
+    /// built); a smaller lubrication cut-off needs fewer.
+    #[error("{pairs} lubricated pairs need {gib:.1} GiB of pair blocks (limit 8 GiB); use a smaller lubrication cut-off or fewer spheres")]
+    TooManyPairs {
+        /// Pairs within the cut-off (images included).
+        pairs: usize,
+        /// Memory their blocks would take, GiB.
+        gib: f64,
+    },
     /// A body's block of the preconditioner is singular.
     #[error("the preconditioner block of body {0} is singular")]
     SingularPreconditioner(usize),
@@ -118,6 +129,13 @@ impl IterativeSd {
             options.near_field.cutoff_for(truncation),
             |same| model.lubrication().applies(same),
         );
+        let block_bytes = (2 * truncation.dof()).pow(2) * std::mem::size_of::<f64>();
+        if pairs.len() * block_bytes > MAX_DENSE_BYTES {
+            return Err(IterativeSdError::TooManyPairs {
+                pairs: pairs.len(),
+                gib: (pairs.len() * block_bytes) as f64 / f64::from(1u32 << 30),
+            });
+        }
         let corrections = near_field_corrections_at(&pairs, &options.near_field, truncation);
         let problem = CoupledProblem {
             mobility,
@@ -165,6 +183,13 @@ impl IterativeSd {
         &self,
         external: &[f64],
     ) -> Result<(Vec<f64>, SolveInfo), IterativeSdError> {
+        self.solve(external).map(|s| (s.xi, s.info))
+    }
+
+    /// The mobility problem with its per-sphere answer: body velocities and the
+    /// hydrodynamic loads on every sphere (the solved total sphere forces `f = R u`,
+    /// negated) under external loads `external` (`[F, T]` per body).
+    pub fn solve(&self, external: &[f64]) -> Result<IterativeSolution, IterativeSdError> {
         let spheres = self.problem.rigid.nrows();
         let bodies = self.problem.rigid.ncols();
         if external.len() != bodies {
@@ -194,8 +219,30 @@ impl IterativeSd {
                 &self.solver,
             )?,
         };
-        Ok((x.split_off(spheres), info))
+        let xi = x.split_off(spheres);
+        let hydrodynamic = |k: usize| -> Vec<Vector3<f64>> {
+            x.chunks_exact(FT_DOF)
+                .map(|f| -Vector3::from_column_slice(&f[k..k + 3]))
+                .collect()
+        };
+        let loads = SphereLoads {
+            force: hydrodynamic(0),
+            torque: hydrodynamic(3),
+            stresslet: Vec::new(),
+        };
+        Ok(IterativeSolution { xi, loads, info })
     }
+}
+
+/// The answer of [`IterativeSd::solve`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterativeSolution {
+    /// `[V, W]` per body, about the body centres.
+    pub xi: Vec<f64>,
+    /// Hydrodynamic force and torque on every sphere (no stresslets: F/T).
+    pub loads: SphereLoads,
+    /// How GMRES went.
+    pub info: SolveInfo,
 }
 
 /// The `6 x 6` periodic self mobility of one sphere in `cell` (dense Ewald sum of one block).

@@ -122,6 +122,56 @@ fn random_suspensions_agree_with_the_dense_engine() {
 }
 
 #[test]
+fn sphere_loads_agree_with_the_dense_engine() {
+    // The solved total sphere forces are the per-sphere answer of the mobility problem:
+    // negated, the hydrodynamic force and torque on every sphere. Their sum over a body
+    // balances its external load exactly (the second block row of the coupled system, to
+    // the GMRES residual), and each equals the dense engine's resistance-problem loads at
+    // the dense velocities (forces are `O(1)`, so the velocity tolerance applies).
+    let (config, cell) = rigid_bodies();
+    let f = loads(config.n_bodies(), 9);
+    let sd = IterativeSd::new(
+        &config,
+        cell,
+        &options(Model::SdFt, Preconditioner::BlockTriangular),
+    )
+    .unwrap();
+    let solution = sd.solve(&f).unwrap();
+    let sd_options = SdOptions {
+        model: Model::SdFt,
+        near_field: NearFieldOptions::default(),
+        boundary: Boundary::Periodic {
+            cell,
+            tolerance: EWALD,
+        },
+    };
+    let dense = StokesianSystem::new(&config, &sd_options).unwrap();
+    let xi = dense.body_velocities(&f).unwrap();
+    let expected = dense.sphere_loads(&xi, &[0.0; 5]).unwrap();
+    let flat = |l: &SphereLoads| -> Vec<f64> {
+        l.force
+            .iter()
+            .zip(&l.torque)
+            .flat_map(|(f, t)| f.iter().chain(t.iter()).copied().collect::<Vec<_>>())
+            .collect()
+    };
+    let diff = relative_difference(&flat(&solution.loads), &flat(&expected));
+    assert!(diff < AGREEMENT, "sphere loads differ by {diff:e}");
+    let body_of = config.body_of();
+    for body in 0..config.n_bodies() {
+        let total: Vector3<f64> = (0..body_of.len())
+            .filter(|&i| body_of[i] == body)
+            .map(|i| solution.loads.force[i])
+            .sum();
+        let external = Vector3::from_column_slice(&f[6 * body..6 * body + 3]);
+        assert!(
+            (total + external).norm() < 1e-6,
+            "body {body}: hydrodynamic {total:?} does not balance external {external:?}"
+        );
+    }
+}
+
+#[test]
 fn rigid_bodies_agree_with_the_dense_engine() {
     let (config, cell) = rigid_bodies();
     let f = loads(config.n_bodies(), 5);

@@ -16,7 +16,9 @@ mod system;
 pub use boundary::{Boundary, DEFAULT_EWALD_TOLERANCE};
 pub use drag::{drag_along, Drag, DragError};
 pub use far_field::FarField;
-pub use iterative::{IterativeSd, IterativeSdError, IterativeSdOptions, Preconditioner};
+pub use iterative::{
+    IterativeSd, IterativeSdError, IterativeSdOptions, IterativeSolution, Preconditioner,
+};
 pub use model::{Lubrication, Model, UnknownModel};
 pub use near_field::{
     near_field_corrections_at, pair_correction, NearFieldOptions, PairCorrection, FTS_CUTOFF,

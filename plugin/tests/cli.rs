@@ -246,6 +246,43 @@ fn settle_reports_the_contract_fields() {
 }
 
 #[test]
+fn settle_in_a_periodic_cell_follows_hasimoto() {
+    // One sphere settling in a cubic cell of side L (rpy-ft): U/U0 = 1 - 2.83729748/L +
+    // (4 pi/3)/L^3 (Hasimoto 1959, exact for RPY); default Ewald tolerance 1e-6 per entry,
+    // so 1e-5. A cell too small for the body is a one-line error.
+    let file = xyz_file("settle-periodic.xyz", "1\ns\nS 0.4 0.1 0.2\n");
+    let side: f64 = 8.0;
+    let v = json(&easd(&[
+        "settle",
+        file.to_str().unwrap(),
+        "--model",
+        "rpy-ft",
+        "--boundary",
+        "periodic",
+        "--box",
+        "8",
+        "--json",
+    ]));
+    let hasimoto = 1.0 - 2.83729748 / side + 4.0 * std::f64::consts::PI / 3.0 / side.powi(3);
+    assert!(
+        (v["terminal_speed"].as_f64().unwrap() - hasimoto).abs() < 1e-5,
+        "{v} vs {hasimoto}"
+    );
+    let doublet = xyz_file("settle-periodic-2.xyz", "2\nd\nS -1 0 0\nS 1 0 0\n");
+    assert_one_line_error(
+        &easd(&[
+            "settle",
+            doublet.to_str().unwrap(),
+            "--boundary",
+            "periodic",
+            "--box",
+            "3",
+        ]),
+        "cell",
+    );
+}
+
+#[test]
 fn collide_reports_a_contact_and_writes_an_extended_xyz_trajectory() {
     // Head-on (dx = 0.5): the vertical trimer lands on the horizontal one; far apart
     // (dx = 3) they pass. The trajectory has one 6-sphere frame per recorded step.

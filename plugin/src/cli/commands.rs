@@ -1,8 +1,8 @@
 //! What each `easd` subcommand computes and prints.
 
 use super::{
-    Boundary, CharacterizeArgs, Cli, Command, DragArgs, GenerateArgs, Generator, RenderArgs,
-    ResistanceArgs, SceneArgs, ServeArgs,
+    Boundary, BoundaryArgs, CharacterizeArgs, Cli, Command, DragArgs, GenerateArgs, Generator,
+    RenderArgs, ResistanceArgs, SceneArgs, ServeArgs,
 };
 use crate::characterize::{
     collision_radius, contact_components, longest_distance, mass_radius_dimension, projected_area,
@@ -112,7 +112,7 @@ pub(super) fn read_geometry(file: &std::path::Path) -> Result<XyzGeometry, CliEr
 }
 
 fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
-    let boundary = scene_boundary(args)?;
+    let boundary = scene_boundary(&args.boundary)?;
     let model: Model = args.model.parse()?;
     if let Some(cutoff) = args
         .lubrication_cutoff
@@ -144,7 +144,7 @@ fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
 }
 
 /// The boundary of `--boundary`, `--box` and `--ewald-tolerance`.
-fn scene_boundary(args: &SceneArgs) -> Result<SdBoundary, CliError> {
+pub(super) fn scene_boundary(args: &BoundaryArgs) -> Result<SdBoundary, CliError> {
     match (args.boundary, &args.box_side) {
         (Boundary::Free, None) => Ok(SdBoundary::Free),
         (Boundary::Free, Some(_)) => Err(CliError::Usage("--box needs --boundary periodic".into())),

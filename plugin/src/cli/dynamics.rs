@@ -1,7 +1,7 @@
 //! `easd settle` and `easd collide`: time integration from the command line, with JSON
 //! summaries, extended-XYZ trajectories (OVITO reads them) and CSV time series.
 
-use super::commands::{parse_vector, read_geometry, CliError};
+use super::commands::{parse_vector, read_geometry, scene_boundary, CliError};
 use super::{CollideArgs, SettleArgs};
 use crate::dynamics::{
     advance_observed, inclination_deg, settle, AdvanceOptions, ContactEvent, ContactOutcome,
@@ -50,6 +50,7 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
         window_time: args.window_time,
         sd: SdOptions {
             model,
+            boundary: scene_boundary(&args.boundary)?,
             ..SdOptions::default()
         },
         step_tolerance: args.tolerance,

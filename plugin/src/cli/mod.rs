@@ -140,6 +140,10 @@ pub struct SettleArgs {
     /// Stationarity window in simulated time (a/u0) instead of the thesis' 200 steps.
     #[arg(long)]
     pub window_time: Option<f64>,
+    /// The fluid's boundary (a periodic cell: the body is stepped with the full periodic
+    /// mobility at every evaluation).
+    #[command(flatten)]
+    pub boundary: BoundaryArgs,
     /// Write the time series (t, position, orientation, velocity, angular velocity) as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
@@ -231,6 +235,22 @@ pub struct SceneArgs {
     /// Model: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter.
     #[arg(long, default_value = "sd-fts")]
     pub model: String,
+    /// The fluid's boundary.
+    #[command(flatten)]
+    pub boundary: BoundaryArgs,
+    /// Lubrication cutoff: pairs closer than this centre distance (units of a) get the
+    /// near-field correction [default: 8 for F/T/S models, 12 for F/T].
+    #[arg(long)]
+    pub lubrication_cutoff: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--boundary`, `--box` and `--ewald-tolerance` (shared by the commands that take a
+/// periodic cell).
+#[derive(Debug, Args)]
+pub struct BoundaryArgs {
     /// Boundary condition.
     #[arg(long, value_enum, default_value_t = Boundary::Free)]
     pub boundary: Boundary,
@@ -242,13 +262,6 @@ pub struct SceneArgs {
     /// isolated-sphere mobility.
     #[arg(long, default_value_t = crate::stokesian::DEFAULT_EWALD_TOLERANCE)]
     pub ewald_tolerance: f64,
-    /// Lubrication cutoff: pairs closer than this centre distance (units of a) get the
-    /// near-field correction [default: 8 for F/T/S models, 12 for F/T].
-    #[arg(long)]
-    pub lubrication_cutoff: Option<f64>,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// The fluid's boundary.

@@ -264,6 +264,57 @@ mod tests {
     }
 
     #[test]
+    fn a_doublet_settles_in_a_periodic_cell_at_the_periodic_drag_and_across_the_boundary() {
+        // A touching doublet along x falling along -y in a cubic cell: the lattice keeps
+        // the doublet's mirror planes x = 0 and z = 0, so translation does not couple to
+        // rotation and the terminal speed is 2 / (fixed drag of the periodic resistance).
+        // Translating the start across the boundary changes nothing (the Ewald sum is
+        // invariant under lattice shifts). Both to 1e-6 (the doublet does not turn; the
+        // speed is constant to rounding). The side is 13, not 12: at 12 each sphere's own
+        // image lies exactly at the 12 a lubrication cut-off, where rounding lubricates one
+        // sphere with its image and not the other and breaks the mirror symmetry (by a
+        // rotation rate of ~1e-8, a property of the hard cut-off).
+        let cell = crate::periodic::PeriodicCell::cubic(13.0).unwrap();
+        let sd = SdOptions {
+            model: crate::stokesian::Model::SdFt,
+            boundary: crate::stokesian::Boundary::Periodic {
+                cell,
+                tolerance: 1e-8,
+            },
+            ..SdOptions::default()
+        };
+        let doublet = |centre: Vector3<f64>| {
+            let offsets = [
+                Vector3::new(-1.0, 0.0, 0.0),
+                Vector3::new(1.0 + 1e-6, 0.0, 0.0),
+            ];
+            Configuration::single_body(offsets.iter().map(|d| centre + d).collect()).unwrap()
+        };
+        let settle_options = SettleOptions { sd, ..options() };
+        let inside = settle(&doublet(Vector3::new(6.0, 6.0, 6.0)), &settle_options).unwrap();
+        let across = settle(&doublet(Vector3::new(12.5, 0.5, 6.0)), &settle_options).unwrap();
+        let system =
+            crate::stokesian::StokesianSystem::new(&doublet(Vector3::new(6.0, 6.0, 6.0)), &sd)
+                .unwrap();
+        let drag = crate::stokesian::drag_along(&system.body_resistance(), &-Vector3::y())
+            .unwrap()
+            .fixed;
+        let want = 2.0 / drag;
+        for summary in [&inside, &across] {
+            assert!(
+                (summary.terminal_speed / want - 1.0).abs() < 1e-6,
+                "{} vs {want}",
+                summary.terminal_speed
+            );
+            assert!(
+                summary.orientation.angle() < 1e-9,
+                "turned by {}",
+                summary.orientation.angle()
+            );
+        }
+    }
+
+    #[test]
     fn a_time_window_makes_stationarity_independent_of_the_step() {
         // With the thesis' 200-step window the detected state depends on dt; with a window
         // of fixed simulated time the terminal speeds at dt and dt/2 agree to 0.5% (the

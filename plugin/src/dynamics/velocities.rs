@@ -16,7 +16,7 @@ use super::lie::{Pose, Twist};
 use super::report::DynamicsError;
 use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
-use crate::stokesian::{SdError, SdOptions, StokesianSystem};
+use crate::stokesian::{Boundary, SdError, SdOptions, StokesianSystem};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 /// The rung-1 mobility of a one-body scene, with what it was computed for.
@@ -46,21 +46,25 @@ impl Rung1Cache {
     }
 }
 
-/// Refreshes the scene's rung-1 cache: built for a one-body scene (kept while the body's
-/// geometry and the model are unchanged), dropped otherwise. Refuses periodic boundaries:
-/// rung 1 is exact only in free space (a cell breaks rotation invariance) and contacts
-/// are tracked without minimum images.
+/// Refreshes the scene's rung-1 cache: built for a one-body scene in free space (kept while
+/// the body's geometry and the model are unchanged), dropped otherwise. In a periodic cell
+/// one body is stepped with the full periodic mobility at every evaluation (rung 1 is exact
+/// only in free space: the lattice breaks rotation invariance); it cannot touch its own
+/// images (a body as long as the cell is refused by the engine at every evaluation). Several
+/// bodies in a cell are refused: their contacts would need minimum images.
 pub(crate) fn prepare(scene: &mut Scene, sd: &SdOptions) -> Result<(), DynamicsError> {
-    if sd.boundary != crate::stokesian::Boundary::Free {
-        return Err(DynamicsError::Options(
-            "time stepping is free-space only in this version (periodic cells need minimum-image contacts)".into(),
-        ));
-    }
+    let periodic = sd.boundary != Boundary::Free;
     match scene.bodies.as_slice() {
-        [body] => {
+        [body] if !periodic => {
             if !scene.rung1.as_ref().is_some_and(|c| c.is_for(body, sd)) {
                 scene.rung1 = Some(Rung1Cache::new(body, sd)?);
             }
+        }
+        [_] => scene.rung1 = None,
+        _ if periodic => {
+            return Err(DynamicsError::Options(
+                "time stepping in a periodic cell takes one body in this version (contacts between bodies would need minimum images)".into(),
+            ))
         }
         _ => scene.rung1 = None,
     }
@@ -244,20 +248,45 @@ mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
 
-    #[test]
-    fn periodic_boundaries_are_refused_not_stepped() {
-        let mut scene =
-            Scene::from_configuration(&Configuration::single_body(vec![Vector3::zeros()]).unwrap())
-                .unwrap();
-        let sd = SdOptions {
-            boundary: crate::stokesian::Boundary::Periodic {
-                cell: crate::periodic::PeriodicCell::cubic(10.0).unwrap(),
-                tolerance: 1e-8,
+    fn periodic(side: f64) -> SdOptions {
+        SdOptions {
+            model: crate::stokesian::Model::RpyFt,
+            boundary: Boundary::Periodic {
+                cell: crate::periodic::PeriodicCell::cubic(side).unwrap(),
+                tolerance: 1e-9,
             },
             ..SdOptions::default()
-        };
+        }
+    }
+
+    #[test]
+    fn one_sphere_in_a_periodic_cell_moves_at_hasimotos_speed() {
+        // Hasimoto (1959), exact for rpy-ft: U/U0 = 1 - 2.83729748/L + (4 pi/3)/L^3; the
+        // Ewald tolerance 1e-9 and the constant's 9 digits allow 1e-7.
+        for side in [5.0, 12.0] {
+            let mut scene = Scene::from_configuration(
+                &Configuration::single_body(vec![Vector3::new(0.3, 4.9, -1.0)]).unwrap(),
+            )
+            .unwrap();
+            scene.force_per_sphere = Vector3::new(0.0, -1.0, 0.0);
+            let twist = body_velocities(&mut scene, &periodic(side)).unwrap()[0];
+            let hasimoto =
+                1.0 - 2.83729748 / side + 4.0 * std::f64::consts::PI / 3.0 / side.powi(3);
+            assert!(
+                (-twist.v.y - hasimoto).abs() < 1e-7,
+                "L = {side}: {twist:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn several_bodies_in_a_periodic_cell_are_refused_not_stepped() {
+        let config =
+            Configuration::new(vec![Vector3::zeros(), Vector3::new(4.0, 0.0, 0.0)], &[0, 1])
+                .unwrap();
+        let mut scene = Scene::from_configuration(&config).unwrap();
         assert!(matches!(
-            body_velocities(&mut scene, &sd),
+            body_velocities(&mut scene, &periodic(10.0)),
             Err(DynamicsError::Options(_))
         ));
     }

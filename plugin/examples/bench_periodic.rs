@@ -5,6 +5,9 @@
 //! REPEATS runs in a warm process; each case runs in a child process so that its peak
 //! resident memory (VmHWM) is its own.
 //!
+//! Also prints the product rows as CSV (`n,method,seconds,iterations,peak_mib`, the
+//! format of `docs/figures/periodic_scaling.csv`).
+//!
 //! `cargo run --release -p easd --example bench_periodic [-- N1,N2,... [REPEATS [DENSE_MAX [CG_MAX]]]]`
 //! (defaults `1000,10000 3 2000 20000`: dense only up to DENSE_MAX spheres, the CG solve
 //! only up to CG_MAX). Prints a Markdown table and the fitted exponent of the
@@ -105,6 +108,7 @@ fn main() {
     println!("| N | method | build (s) | M f (s) | CG solve (s) | CG iterations | grid | peak memory (MiB) |");
     println!("|---|---|---|---|---|---|---|---|");
     let mut fit = Vec::new();
+    let mut csv = Vec::new();
     for &n in &sizes {
         for case in ["pme", "dense"] {
             if case == "dense" && n > dense_max {
@@ -122,6 +126,12 @@ fn main() {
             if case == "pme" {
                 fit.push((n as f64, v[1]));
             }
+            let method = if case == "pme" {
+                "pme-product"
+            } else {
+                "dense-ewald-product"
+            };
+            csv.push(format!("{n},{method},{},1,{:.0}", v[1], v[5]));
             println!(
                 "| {n} | {case} | {:.3} | {:.4} | {} | {} | {} | {:.0} |",
                 v[0],
@@ -144,6 +154,10 @@ fn main() {
                 v[5]
             );
         }
+    }
+    println!("\nn,method,seconds,iterations,peak_mib");
+    for row in &csv {
+        println!("{row}");
     }
     if fit.len() >= 2 {
         println!(

@@ -53,9 +53,10 @@ fn simple_cubic_arrays_against_zick_and_homsy() {
     //   phi     0.027  0.064  0.125  0.216  0.343  0.45
     //   rpy-ft  -0.19  -1.14  -4.88  -16.0  -41.5  -64.8
     //   sd-ft   +0.29  +0.03  -3.08  -14.0  -39.8  -63.6
-    // Within 2% up to phi = 0.064, as claimed in docs/periodic.md; from phi = 0.125 the F/T
-    // truncation fails (the missing stresslets carry the phi^2 term; the thesis reports
-    // the same for ASD, 13% at phi = 0.22, and F/T/S would be needed). phi = 0.5236 is
+    // Within 2% up to phi = 0.064, as claimed in docs/periodic.md; from phi = 0.125 the
+    // far-field truncation fails (Hasimoto's phi^2 term comes from the force quadrupole,
+    // beyond F/T/S: stresslets cannot help with one sphere per cell, see the F/T/S test
+    // below; the thesis reports 13% for ASD at phi = 0.22). phi = 0.5236 is
     // refused: it is just above close packing pi/6 = 0.52360, so the cell side is < 2.
     let phi = reference_array("/simple_cubic_array_zick_homsy/phi");
     let k = reference_array("/simple_cubic_array_zick_homsy/K");

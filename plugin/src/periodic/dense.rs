@@ -8,14 +8,13 @@
 //! half space (`k` and `-k` contribute equally).
 
 use faer::Mat;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 use rayon::prelude::*;
 
 use super::cell::PeriodicCell;
 use super::kernels::{add_real_ft, cross_left, wave_self_ft, wave_weights};
 use super::parameters::EwaldParameters;
 use crate::mobility::{self_mobility_ft, BlockFt};
-use crate::tensor::FT_DOF;
 
 /// What an Ewald sum did: its parameters, estimated error and size.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -166,34 +165,40 @@ impl EwaldSum {
         let n = positions.len();
         let phases: Vec<Vec<(f64, f64)>> = positions.iter().map(|x| self.phases(x)).collect();
         let base = self_block_base(self.parameters.xi);
-        let columns: Vec<Vec<BlockFt>> = (0..n)
-            .into_par_iter()
-            .map(|j| {
-                (j..n)
-                    .map(|i| {
-                        let mut block = if i == j { base } else { BlockFt::zeros() };
-                        let r = self.cell.minimum_image(&(positions[i] - positions[j]));
-                        self.real_block(&r, i == j, &mut block);
-                        self.wave_block(&phases[i], &phases[j], &mut block);
-                        block
-                    })
-                    .collect()
-            })
-            .collect();
-        let mut m = Mat::zeros(n * FT_DOF, n * FT_DOF);
-        for (j, column) in columns.iter().enumerate() {
-            for (offset, block) in column.iter().enumerate() {
-                let i = j + offset;
-                for p in 0..FT_DOF {
-                    for q in 0..FT_DOF {
-                        m[(i * FT_DOF + p, j * FT_DOF + q)] = block[(p, q)];
-                        m[(j * FT_DOF + q, i * FT_DOF + p)] = block[(p, q)];
-                    }
+        symmetric_from_lower(n, |i, j| {
+            let mut block = if i == j { base } else { BlockFt::zeros() };
+            let r = self.cell.minimum_image(&(positions[i] - positions[j]));
+            self.real_block(&r, i == j, &mut block);
+            self.wave_block(&phases[i], &phases[j], &mut block);
+            block
+        })
+    }
+}
+
+/// The symmetric dense matrix of `n x n` blocks of size `D` from its lower triangle:
+/// `block(i, j)` for `i >= j`, computed in parallel by column and mirrored, so the result
+/// is symmetric to the last bit.
+pub(super) fn symmetric_from_lower<const D: usize>(
+    n: usize,
+    block: impl Fn(usize, usize) -> SMatrix<f64, D, D> + Sync,
+) -> Mat<f64> {
+    let columns: Vec<Vec<SMatrix<f64, D, D>>> = (0..n)
+        .into_par_iter()
+        .map(|j| (j..n).map(|i| block(i, j)).collect())
+        .collect();
+    let mut m = Mat::zeros(n * D, n * D);
+    for (j, column) in columns.iter().enumerate() {
+        for (offset, block) in column.iter().enumerate() {
+            let i = j + offset;
+            for p in 0..D {
+                for q in 0..D {
+                    m[(i * D + p, j * D + q)] = block[(p, q)];
+                    m[(j * D + q, i * D + p)] = block[(p, q)];
                 }
             }
         }
-        m
     }
+    m
 }
 
 /// The isolated-sphere block minus the wave part's self-interaction.

@@ -6,9 +6,8 @@
 
 use faer::Mat;
 use nalgebra::Vector3;
-use rayon::prelude::*;
 
-use super::dense::EwaldSum;
+use super::dense::{symmetric_from_lower, EwaldSum};
 use super::kernels::wave_self_ft;
 use super::kernels_fts::{add_real_fts, wave_matrices_fts, wave_self_strain};
 use super::PeriodicError;
@@ -117,30 +116,10 @@ impl EwaldSum {
         let n = positions.len();
         let waves = self.wave_matrices();
         let phases: Vec<Vec<(f64, f64)>> = positions.iter().map(|x| self.phases_fts(x)).collect();
-        let columns: Vec<Vec<BlockFts>> = (0..n)
-            .into_par_iter()
-            .map(|j| {
-                (j..n)
-                    .map(|i| {
-                        let r = self.cell.minimum_image(&(positions[i] - positions[j]));
-                        self.block_fts_from(&waves, &r, &phases[i], &phases[j], i == j)
-                    })
-                    .collect()
-            })
-            .collect();
-        let mut m = Mat::zeros(n * FTS_DOF, n * FTS_DOF);
-        for (j, column) in columns.iter().enumerate() {
-            for (offset, block) in column.iter().enumerate() {
-                let i = j + offset;
-                for p in 0..FTS_DOF {
-                    for q in 0..FTS_DOF {
-                        m[(i * FTS_DOF + p, j * FTS_DOF + q)] = block[(p, q)];
-                        m[(j * FTS_DOF + q, i * FTS_DOF + p)] = block[(p, q)];
-                    }
-                }
-            }
-        }
-        Ok(m)
+        Ok(symmetric_from_lower(n, |i, j| {
+            let r = self.cell.minimum_image(&(positions[i] - positions[j]));
+            self.block_fts_from(&waves, &r, &phases[i], &phases[j], i == j)
+        }))
     }
 }
 

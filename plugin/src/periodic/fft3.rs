@@ -50,7 +50,7 @@ impl Fft3 {
 
     /// Forward transform of `real` (overwritten as scratch) into `spectrum`.
     pub fn forward(&self, real: &mut [f64], spectrum: &mut [Complex<f64>]) {
-        let [_, m1, m2] = self.dims;
+        let [_, _, m2] = self.dims;
         let h = self.half();
         real.par_chunks_mut(m2)
             .zip(spectrum.par_chunks_mut(h))
@@ -60,15 +60,15 @@ impl Fft3 {
                     .expect("row lengths match the plan");
             });
         self.along_axis1(spectrum, &self.forward[1]);
-        self.along_axis0(spectrum, &self.forward[0], m1);
+        self.along_axis0(spectrum, &self.forward[0]);
     }
 
     /// Inverse transform of `spectrum` (overwritten as scratch) into `real`, times
     /// `M0 M1 M2`.
     pub fn inverse(&self, spectrum: &mut [Complex<f64>], real: &mut [f64]) {
-        let [_, m1, m2] = self.dims;
+        let [_, _, m2] = self.dims;
         let h = self.half();
-        self.along_axis0(spectrum, &self.inverse[0], m1);
+        self.along_axis0(spectrum, &self.inverse[0]);
         self.along_axis1(spectrum, &self.inverse[1]);
         spectrum
             .par_chunks_mut(h)
@@ -90,31 +90,52 @@ impl Fft3 {
         let [_, m1, _] = self.dims;
         let h = self.half();
         spectrum.par_chunks_mut(m1 * h).for_each(|slab| {
-            let mut line = vec![Complex::new(0.0, 0.0); m1];
+            let mut buffers = LineBuffers::new(m1, fft.as_ref());
             for k in 0..h {
-                for j in 0..m1 {
-                    line[j] = slab[j * h + k];
-                }
-                fft.process(&mut line);
-                for j in 0..m1 {
-                    slab[j * h + k] = line[j];
-                }
+                buffers.transform(slab, k, h, fft.as_ref());
             }
         });
     }
 
-    fn along_axis0(&self, spectrum: &mut [Complex<f64>], fft: &Arc<dyn Fft<f64>>, m1: usize) {
-        let m0 = self.dims[0];
+    fn along_axis0(&self, spectrum: &mut [Complex<f64>], fft: &Arc<dyn Fft<f64>>) {
+        let [m0, m1, _] = self.dims;
         let stride = m1 * self.half();
-        let mut line = vec![Complex::new(0.0, 0.0); m0];
+        let mut buffers = LineBuffers::new(m0, fft.as_ref());
         for c in 0..stride {
-            for i in 0..m0 {
-                line[i] = spectrum[i * stride + c];
-            }
-            fft.process(&mut line);
-            for i in 0..m0 {
-                spectrum[i * stride + c] = line[i];
-            }
+            buffers.transform(spectrum, c, stride, fft.as_ref());
+        }
+    }
+}
+
+/// A gathered line and the FFT's scratch, allocated once per pass.
+struct LineBuffers {
+    line: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+}
+
+impl LineBuffers {
+    fn new(len: usize, fft: &dyn Fft<f64>) -> Self {
+        let zero = Complex::new(0.0, 0.0);
+        Self {
+            line: vec![zero; len],
+            scratch: vec![zero; fft.get_inplace_scratch_len()],
+        }
+    }
+
+    /// Transforms the strided line `data[start + i stride]`, `i < len`, in place.
+    fn transform(
+        &mut self,
+        data: &mut [Complex<f64>],
+        start: usize,
+        stride: usize,
+        fft: &dyn Fft<f64>,
+    ) {
+        for (i, v) in self.line.iter_mut().enumerate() {
+            *v = data[start + i * stride];
+        }
+        fft.process_with_scratch(&mut self.line, &mut self.scratch);
+        for (i, v) in self.line.iter().enumerate() {
+            data[start + i * stride] = *v;
         }
     }
 }

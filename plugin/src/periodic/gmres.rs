@@ -124,7 +124,8 @@ pub fn gmres(
             if estimate <= options.tolerance || next_norm == 0.0 {
                 break;
             }
-            basis.push(w.iter().map(|v| v / next_norm).collect());
+            w.iter_mut().for_each(|v| *v /= next_norm);
+            basis.push(w);
         }
         // Back substitution H y = g, then x += P^-1 (V y).
         let m = hessenberg.len();

@@ -65,12 +65,8 @@ fn rigid_bodies() -> (Configuration, PeriodicCell) {
     (Configuration::new(positions, &labels).unwrap(), cell)
 }
 
-fn dense_velocities(
-    config: &Configuration,
-    cell: PeriodicCell,
-    model: Model,
-    f: &[f64],
-) -> Vec<f64> {
+/// The dense periodic engine with the comparison's Ewald tolerance.
+fn dense_system(config: &Configuration, cell: PeriodicCell, model: Model) -> StokesianSystem {
     let sd = SdOptions {
         model,
         near_field: NearFieldOptions::default(),
@@ -79,10 +75,28 @@ fn dense_velocities(
             tolerance: EWALD,
         },
     };
-    StokesianSystem::new(config, &sd)
-        .unwrap()
+    StokesianSystem::new(config, &sd).unwrap()
+}
+
+fn dense_velocities(
+    config: &Configuration,
+    cell: PeriodicCell,
+    model: Model,
+    f: &[f64],
+) -> Vec<f64> {
+    dense_system(config, cell, model)
         .body_velocities(f)
         .unwrap()
+}
+
+/// The iterative solve with the default (block-triangular) preconditioner.
+fn preconditioned(config: &Configuration, cell: PeriodicCell, model: Model) -> IterativeSd {
+    IterativeSd::new(
+        config,
+        cell,
+        &options(model, Preconditioner::BlockTriangular),
+    )
+    .unwrap()
 }
 
 /// Largest difference relative to the largest velocity.
@@ -107,12 +121,7 @@ fn random_suspensions_agree_with_the_dense_engine() {
     for (model, seed) in [(Model::RpyFt, 11), (Model::SdFt, 12)] {
         let (config, cell) = suspension(40, 0.1, seed);
         let f = loads(config.n_bodies(), seed);
-        let sd = IterativeSd::new(
-            &config,
-            cell,
-            &options(model, Preconditioner::BlockTriangular),
-        )
-        .unwrap();
+        let sd = preconditioned(&config, cell, model);
         let (xi, info) = sd.body_velocities(&f).unwrap();
         assert!(info.residual <= GMRES);
         let dense = dense_velocities(&config, cell, model, &f);
@@ -130,22 +139,9 @@ fn sphere_loads_agree_with_the_dense_engine() {
     // the dense velocities (forces are `O(1)`, so the velocity tolerance applies).
     let (config, cell) = rigid_bodies();
     let f = loads(config.n_bodies(), 9);
-    let sd = IterativeSd::new(
-        &config,
-        cell,
-        &options(Model::SdFt, Preconditioner::BlockTriangular),
-    )
-    .unwrap();
+    let sd = preconditioned(&config, cell, Model::SdFt);
     let solution = sd.solve(&f).unwrap();
-    let sd_options = SdOptions {
-        model: Model::SdFt,
-        near_field: NearFieldOptions::default(),
-        boundary: Boundary::Periodic {
-            cell,
-            tolerance: EWALD,
-        },
-    };
-    let dense = StokesianSystem::new(&config, &sd_options).unwrap();
+    let dense = dense_system(&config, cell, Model::SdFt);
     let xi = dense.body_velocities(&f).unwrap();
     let expected = dense.sphere_loads(&xi, &[0.0; 5]).unwrap();
     let flat = |l: &SphereLoads| -> Vec<f64> {
@@ -176,12 +172,7 @@ fn rigid_bodies_agree_with_the_dense_engine() {
     let (config, cell) = rigid_bodies();
     let f = loads(config.n_bodies(), 5);
     for model in [Model::RpyFt, Model::SdFt] {
-        let sd = IterativeSd::new(
-            &config,
-            cell,
-            &options(model, Preconditioner::BlockTriangular),
-        )
-        .unwrap();
+        let sd = preconditioned(&config, cell, model);
         let (xi, info) = sd.body_velocities(&f).unwrap();
         let dense = dense_velocities(&config, cell, model, &f);
         let diff = relative_difference(&xi, &dense);
@@ -217,12 +208,7 @@ fn lone_spheres_without_lubrication_take_two_iterations() {
     // ends after exactly two steps (a third only if rounding left the residual above the
     // tolerance), whatever the spectrum of M.
     let (config, cell) = suspension(40, 0.1, 51);
-    let sd = IterativeSd::new(
-        &config,
-        cell,
-        &options(Model::RpyFt, Preconditioner::BlockTriangular),
-    )
-    .unwrap();
+    let sd = preconditioned(&config, cell, Model::RpyFt);
     let info = sd.body_velocities(&loads(config.n_bodies(), 51)).unwrap().1;
     assert!(info.iterations <= 3, "{info:?}");
 }

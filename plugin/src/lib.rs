@@ -18,6 +18,7 @@ pub mod generate;
 pub mod geometry;
 pub mod lubrication;
 pub mod mobility;
+pub mod multipole;
 pub mod periodic;
 pub mod random;
 pub mod render;

@@ -127,6 +127,15 @@ wire_enum! {
         SdFts = 4,
         /// Stokesian Dynamics F/T/S with lubrication between bodies only.
         SdFtsInter = 5,
+        /// Induced-force multipoles to order 2 with two-sphere lubrication (HYDROLIB
+        /// `l_max = 1`), free space only.
+        MpL1 = 6,
+        /// Multipoles to order 3 (`l_max = 2`).
+        MpL2 = 7,
+        /// Multipoles to order 4 (`l_max = 3`).
+        MpL3 = 8,
+        /// Multipoles to order 5 (`l_max = 4`).
+        MpL4 = 9,
     }
 }
 

@@ -135,7 +135,7 @@ impl Engine {
             RequestKind::Hello => {
                 header.max_spheres = MAX_SPHERES as u32;
                 header.set_message(&format!(
-                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance advance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter; boundary: free, periodic (all models)",
+                    "easd {} protocol {PROTOCOL_VERSION}; requests: hello mobility resistance advance characterise validate shutdown; models: auto rpy-ft rpy-fts sd-ft sd-fts sd-fts-inter mp-l1 mp-l2 mp-l3 mp-l4 (free space); boundary: free, periodic (all models)",
                     env!("CARGO_PKG_VERSION")
                 ));
                 return Ok(false);
@@ -224,6 +224,10 @@ fn model_code(model: Model) -> u32 {
         Model::SdFt => ModelCode::SdFt,
         Model::SdFts => ModelCode::SdFts,
         Model::SdFtsInter => ModelCode::SdFtsInter,
+        Model::MpL1 => ModelCode::MpL1,
+        Model::MpL2 => ModelCode::MpL2,
+        Model::MpL3 => ModelCode::MpL3,
+        Model::MpL4 => ModelCode::MpL4,
     }) as u32
 }
 

@@ -17,6 +17,10 @@ pub(super) fn model_for(code: ModelCode) -> Model {
         ModelCode::RpyFts => Model::RpyFts,
         ModelCode::SdFt => Model::SdFt,
         ModelCode::SdFtsInter => Model::SdFtsInter,
+        ModelCode::MpL1 => Model::MpL1,
+        ModelCode::MpL2 => Model::MpL2,
+        ModelCode::MpL3 => Model::MpL3,
+        ModelCode::MpL4 => Model::MpL4,
     }
 }
 
@@ -85,6 +89,7 @@ pub(super) fn sd_error(error: SdError) -> ProtocolError {
         SdError::TooLarge { .. } => ErrorCode::TooLarge,
         SdError::Periodic(PeriodicError::ImageOverlap { .. }) => ErrorCode::Overlap,
         SdError::Periodic(_) => ErrorCode::BadHeader,
+        SdError::MultipoleNeedsFreeSpace(_) => ErrorCode::Unsupported,
         SdError::StrainNeedsStresslets | SdError::Length { .. } => ErrorCode::Internal,
     };
     ProtocolError::new(code, error.to_string())

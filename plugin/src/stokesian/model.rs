@@ -43,25 +43,51 @@ pub enum Model {
     SdFts,
     /// Stokesian Dynamics, F/T/S, lubrication only between spheres of different bodies.
     SdFtsInter,
+    /// Induced-force multipoles to order 2 with the two-sphere lubrication correction
+    /// ([`crate::multipole`]; HYDROLIB `l_max = 1`).
+    MpL1,
+    /// Multipoles to order 3 (`l_max = 2`).
+    MpL2,
+    /// Multipoles to order 4 (`l_max = 3`).
+    MpL3,
+    /// Multipoles to order 5 (`l_max = 4`).
+    MpL4,
 }
 
 impl Model {
     /// Every model, in ladder order.
-    pub const ALL: [Model; 5] = [
+    pub const ALL: [Model; 9] = [
         Model::RpyFt,
         Model::RpyFts,
         Model::SdFt,
         Model::SdFts,
         Model::SdFtsInter,
+        Model::MpL1,
+        Model::MpL2,
+        Model::MpL3,
+        Model::MpL4,
     ];
+
+    /// The multipole order `L` of an `mp-lK` model (`L = K + 1`); `None` for the others.
+    pub fn multipole_order(self) -> Option<usize> {
+        match self {
+            Model::MpL1 => Some(2),
+            Model::MpL2 => Some(3),
+            Model::MpL3 => Some(4),
+            Model::MpL4 => Some(5),
+            _ => None,
+        }
+    }
 
     /// The default model: `sd-fts`.
     pub const DEFAULT: Model = Model::SdFts;
 
-    /// The multipole truncation of the far field.
+    /// The multipole truncation of the far field; the multipole rung is F/T at the sphere
+    /// level (its higher multipoles are eliminated inside [`crate::multipole`]).
     pub fn truncation(self) -> Truncation {
         match self {
             Model::RpyFt | Model::SdFt => Truncation::Ft,
+            Model::MpL1 | Model::MpL2 | Model::MpL3 | Model::MpL4 => Truncation::Ft,
             Model::RpyFts | Model::SdFts | Model::SdFtsInter => Truncation::Fts,
         }
     }
@@ -71,6 +97,7 @@ impl Model {
         match self {
             Model::RpyFt | Model::RpyFts => Lubrication::None,
             Model::SdFt | Model::SdFts => Lubrication::AllPairs,
+            Model::MpL1 | Model::MpL2 | Model::MpL3 | Model::MpL4 => Lubrication::AllPairs,
             Model::SdFtsInter => Lubrication::BetweenBodies,
         }
     }
@@ -83,6 +110,10 @@ impl Model {
             Model::SdFt => "sd-ft",
             Model::SdFts => "sd-fts",
             Model::SdFtsInter => "sd-fts-inter",
+            Model::MpL1 => "mp-l1",
+            Model::MpL2 => "mp-l2",
+            Model::MpL3 => "mp-l3",
+            Model::MpL4 => "mp-l4",
         }
     }
 }
@@ -101,7 +132,7 @@ impl fmt::Display for Model {
 
 /// An unknown model name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown model {0:?}; known models: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter")]
+#[error("unknown model {0:?}; known models: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter, mp-l1, mp-l2, mp-l3, mp-l4")]
 pub struct UnknownModel(pub String);
 
 impl FromStr for Model {

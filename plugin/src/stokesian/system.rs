@@ -15,11 +15,13 @@ use super::near_field::{
     near_field_corrections, near_field_corrections_at, NearFieldOptions, PairCorrection,
 };
 use crate::geometry::{Configuration, GeometryError};
+use crate::multipole::{galerkin_bytes, MultipoleFarField};
 use crate::periodic::{EwaldInfo, PeriodicError};
 use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
 use faer::Mat;
 use nalgebra::{DMatrix, DVector, Vector3};
+use rayon::prelude::*;
 
 /// What a Stokesian Dynamics evaluation needs besides the geometry.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -67,6 +69,9 @@ pub enum SdError {
     /// unreachable Ewald tolerance).
     #[error(transparent)]
     Periodic(#[from] PeriodicError),
+    /// The multipole rung is built for an unbounded fluid only.
+    #[error("model {0} is free-space only; a periodic cell needs an rpy-* or sd-* model")]
+    MultipoleNeedsFreeSpace(Model),
     /// An input vector has the wrong length.
     #[error("expected {expected} values, got {got}")]
     Length {
@@ -93,12 +98,40 @@ pub struct SphereLoads {
     pub stresslet: Vec<[f64; 5]>,
 }
 
+/// The factored far field: the inverted grand mobility of the `rpy`/`sd` models, or the
+/// multipole Galerkin friction of the `mp` models (F/T at the sphere level).
+enum FarFieldOperator {
+    Grand(FarField),
+    Multipole(MultipoleFarField),
+}
+
+impl FarFieldOperator {
+    fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+        match self {
+            FarFieldOperator::Grand(far) => far.solve_in_place(rhs),
+            FarFieldOperator::Multipole(far) => far.solve_in_place(rhs),
+        }
+    }
+}
+
+/// Peak bytes of the dense far field of `spheres` spheres in `bodies` bodies: the matrix,
+/// factored in place, and for the multipole rung its `6 B` right-hand sides.
+fn dense_peak_bytes(model: Model, spheres: usize, bodies: usize) -> usize {
+    match model.multipole_order() {
+        Some(order) => {
+            galerkin_bytes(spheres, order)
+                + spheres * crate::multipole::unknowns_per_sphere(order) * 6 * bodies * 8
+        }
+        None => (spheres * model.truncation().dof()).pow(2) * std::mem::size_of::<f64>(),
+    }
+}
+
 /// The assembled SD operator of one configuration.
 pub struct StokesianSystem {
     model: Model,
     dof: usize,
     rigid: RigidMap,
-    far_field: FarField,
+    far_field: FarFieldOperator,
     near_field: Vec<PairCorrection>,
     ewald: Option<EwaldInfo>,
     warnings: Vec<String>,
@@ -111,7 +144,7 @@ impl StokesianSystem {
         let truncation = model.truncation();
         let dof = truncation.dof();
         let positions = config.positions();
-        let bytes = (positions.len() * dof).pow(2) * std::mem::size_of::<f64>();
+        let bytes = dense_peak_bytes(model, positions.len(), config.n_bodies());
         if bytes > MAX_DENSE_BYTES {
             return Err(SdError::TooLarge {
                 spheres: positions.len(),
@@ -126,9 +159,42 @@ impl StokesianSystem {
         let same_body = |i: usize, j: usize| body_of[i] == body_of[j];
         let not_pd = |index| SdError::FarFieldNotPositiveDefinite { index };
         let (rigid, far_field, near_field, ewald, warnings) = match &options.boundary {
+            Boundary::Free if model.multipole_order().is_some() => {
+                let order = model.multipole_order().expect("a multipole model");
+                let rigid = RigidMap::new(positions, body_of, &config.body_centres(), dof);
+                let far_field = FarFieldOperator::Multipole(
+                    MultipoleFarField::new(positions, order).map_err(not_pd)?,
+                );
+                let cutoff = options
+                    .near_field
+                    .cutoff
+                    .unwrap_or(crate::multipole::lubrication_cutoff(order));
+                let near_field = config
+                    .pairs_within(cutoff)
+                    .into_par_iter()
+                    .map(|(i, j)| {
+                        let min_gap = if same_body(i, j) {
+                            options.near_field.intra_body_min_gap
+                        } else {
+                            0.0
+                        };
+                        let d = positions[j] - positions[i];
+                        PairCorrection {
+                            i,
+                            j,
+                            block: crate::multipole::pair_correction(order, &d, min_gap),
+                        }
+                    })
+                    .collect();
+                (rigid, far_field, near_field, None, Vec::new())
+            }
+            Boundary::Periodic { .. } if model.multipole_order().is_some() => {
+                return Err(SdError::MultipoleNeedsFreeSpace(model));
+            }
             Boundary::Free => {
                 let rigid = RigidMap::new(positions, body_of, &config.body_centres(), dof);
-                let far_field = FarField::new(positions, truncation).map_err(not_pd)?;
+                let far_field =
+                    FarFieldOperator::Grand(FarField::new(positions, truncation).map_err(not_pd)?);
                 let mut pairs = match model.lubrication() {
                     Lubrication::None => Vec::new(),
                     _ => config.pairs_within(options.near_field.cutoff_for(truncation)),
@@ -153,7 +219,8 @@ impl StokesianSystem {
                     lubricate,
                 )?;
                 let rigid = RigidMap::new(&scene.positions, body_of, &scene.centres, dof);
-                let far_field = FarField::factor(scene.mobility).map_err(not_pd)?;
+                let far_field =
+                    FarFieldOperator::Grand(FarField::factor(scene.mobility).map_err(not_pd)?);
                 let near_field =
                     near_field_corrections_at(&scene.pairs, &options.near_field, truncation);
                 (

@@ -11,6 +11,12 @@ pub fn validation_data() -> serde_json::Value {
     serde_json::from_str(include_str!("data/validation-data.json")).expect("valid JSON")
 }
 
+/// Rigid-cluster resistances from an independent converged multipole code
+/// (`shared/reference/multipole-anchors.json`, copied to `tests/data/`).
+pub fn multipole_anchors() -> serde_json::Value {
+    serde_json::from_str(include_str!("data/multipole-anchors.json")).expect("valid JSON")
+}
+
 /// A numeric array of the reference data at a `/`-separated JSON pointer.
 pub fn reference_array(pointer: &str) -> Vec<f64> {
     validation_data()

@@ -4,6 +4,7 @@
 mod correlations;
 mod doublet;
 mod invariants;
+mod multipole;
 mod periodic;
 mod random_suspension;
 mod reference_data;

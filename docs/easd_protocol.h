@@ -133,7 +133,11 @@ typedef enum easd_model {
     EASD_MODEL_RPY_FTS = 2,      /* F/T/S far-field mobility, inverted */
     EASD_MODEL_SD_FT = 3,        /* Stokesian Dynamics F/T with lubrication */
     EASD_MODEL_SD_FTS = 4,       /* Stokesian Dynamics F/T/S with lubrication (default) */
-    EASD_MODEL_SD_FTS_INTER = 5  /* SD F/T/S, lubrication between bodies only */
+    EASD_MODEL_SD_FTS_INTER = 5, /* SD F/T/S, lubrication between bodies only */
+    EASD_MODEL_MP_L1 = 6,        /* induced-force multipoles to order 2 + lubrication (free space) */
+    EASD_MODEL_MP_L2 = 7,        /* multipoles to order 3 */
+    EASD_MODEL_MP_L3 = 8,        /* multipoles to order 4 */
+    EASD_MODEL_MP_L4 = 9         /* multipoles to order 5 */
 } easd_model;
 
 /** easd_request_header.boundary */
@@ -204,7 +208,9 @@ typedef struct easd_request_header {
     uint64_t seed;                /*  80  advance: seed of the sticking decisions */
     uint32_t integrator;          /*  88  easd_integrator */
     uint32_t on_contact;          /*  92  easd_on_contact */
-    uint64_t reserved[4];         /*  96  reserved, zero */
+    double tolerance;             /*  96  model auto: largest relative error of each body's
+                                           resistance, (0, 1); 0: default 1e-2 */
+    uint64_t reserved[3];         /* 104  reserved, zero */
 } easd_request_header;
 
 /** A contact found while advancing: 56 bytes, alignment 8 ("easd::WireContact@1"). */
@@ -237,7 +243,9 @@ typedef struct easd_response_header {
     easd_wire_contact events[EASD_MAX_EVENTS]; /* 64  the first n_events valid */
     uint8_t message[EASD_MESSAGE_LEN];         /* 960  UTF-8, NUL padded: the error, the
                                                        warning, or hello's description */
-    uint64_t reserved[4];     /* 1216  reserved, zero */
+    double estimated_error;   /* 1216  model auto: estimated relative error of the model
+                                        chosen; 0 otherwise */
+    uint64_t reserved[3];     /* 1224  reserved, zero */
 } easd_response_header;
 
 /* ---- layout checks (C11) -------------------------------------------------------------- */

@@ -11,8 +11,8 @@ use easd::generate::{dlca, DlcaOptions};
 use easd::random::Rng;
 use easd::render::{line_plot, Line, Scale};
 use easd_protocol::{
-    Checkpoint, CheckpointBody, CheckpointSphere, OnContact, RequestHeader, RequestKind, Status,
-    CHECKPOINT_MAGIC,
+    Checkpoint, CheckpointBody, CheckpointSphere, ModelCode, OnContact, RequestHeader, RequestKind,
+    Status, CHECKPOINT_MAGIC,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 use std::fmt::Write as _;
@@ -193,6 +193,10 @@ pub fn run(args: &AggregateArgs, service: &mut Service) -> Result<AggregateSumma
         let mut attempt = 0;
         loop {
             let mut header = RequestHeader::new(RequestKind::Advance, a, args.viscosity);
+            // Many steps of many bodies: sd-fts-inter (exact lubrication between bodies,
+            // the far field inside them, about 1% on small aggregates) rather than `auto`,
+            // whose multipole rung would be the whole scene's at every stage.
+            header.model = ModelCode::SdFtsInter as u32;
             header.duration = args.interval * time_unit;
             header.dt = dt;
             header.on_contact = OnContact::Merge as u32;

@@ -77,6 +77,12 @@ fn main() {
     for case in &cases {
         let mut cells = Vec::new();
         for &n in &sizes {
+            // The multipole rung's dense Galerkin matrix (up to 105 unknowns per sphere)
+            // is timed to N = 128.
+            if case.starts_with("mp-") && n > 128 {
+                cells.push("(skipped)".to_string());
+                continue;
+            }
             if case == "far-field-nalgebra" && n > 256 {
                 cells.push("(skipped)".to_string());
                 continue;

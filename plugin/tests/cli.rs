@@ -43,7 +43,10 @@ fn assert_one_line_error(out: &Output, needle: &str) {
 fn resistance_of_free_spheres_has_the_contract_fields() {
     let file = xyz_file("pair.xyz", "2\npair\nS 0 0 0 1\nS 30 0 0 2\n");
     let v = json(&easd(&["resistance", file.to_str().unwrap(), "--json"]));
-    assert_eq!(v["model"], "sd-fts");
+    // The default `auto` with two bodies: sd-fts-inter, exact for lone spheres (their
+    // multipole ladders agree to round-off, so the estimate is zero to rounding).
+    assert_eq!(v["model"], "sd-fts-inter");
+    assert!(v["estimated_error"].as_f64().unwrap() < 1e-12, "{v}");
     assert_eq!(v["bodies"], serde_json::json!([1, 2]));
     let m = v["matrix"].as_array().unwrap();
     assert_eq!(m.len(), 12);
@@ -336,7 +339,8 @@ fn periodic_drag_reports_the_cell_and_refuses_bad_cells() {
 
     assert_one_line_error(&easd(&args), "--box");
     assert_one_line_error(&easd(&["drag", file, "--box", "10"]), "--boundary periodic");
-    // The default model (sd-fts) in a periodic cell: one sphere per cell has the rpy-ft
+    // The default model in a periodic cell (`auto`: sd-fts-inter, the multipole rung being
+    // free-space only): one sphere per cell has the rpy-ft
     // drag (inversion symmetry decouples the stresslets) and at L = 10 no image is within
     // the lubrication cut-off (8 a), so Hasimoto's value again.
     let v = json(&easd(&[
@@ -350,7 +354,7 @@ fn periodic_drag_reports_the_cell_and_refuses_bad_cells() {
     ]));
     let want = 1.0 / (1.0 - 2.837_297_48 / 10.0 + 4.0 * std::f64::consts::PI / 3.0 / 1e3);
     assert!((v["drag"].as_f64().unwrap() - want).abs() < 1e-6, "{v}");
-    assert_eq!(v["model"], "sd-fts", "{v}");
+    assert_eq!(v["model"], "sd-fts-inter", "{v}");
     assert_one_line_error(
         &easd(&[&args[..], &["--box", "1.5"]].concat()),
         "at least 2",

@@ -33,3 +33,7 @@ pub use wire::{
 /// Protocol version; bumped on every incompatible change of a wire type (the type names
 /// carry it too, so iceoryx2 refuses mismatched peers before any request).
 pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Default tolerance of model `auto`: 1% on every diagonal entry of each body's
+/// resistance (the engine's `easd::stokesian::DEFAULT_TOLERANCE`).
+pub const DEFAULT_TOLERANCE: f64 = 1e-2;

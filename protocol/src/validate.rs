@@ -63,6 +63,9 @@ pub struct Scene {
     pub kind: RequestKind,
     /// The requested model.
     pub model: ModelCode,
+    /// With model `auto`: the tolerance on each body's resistance (the default when the
+    /// header's field is 0); `None` with a named model.
+    pub tolerance: Option<f64>,
     /// The boundary conditions.
     pub boundary: BoundaryCode,
     /// Periodic cell side, radii (0 for free space).
@@ -162,6 +165,23 @@ pub fn validate_scene(
         viscosity: positive("viscosity", header.viscosity)?,
     };
     let model = known("model", header.model, ModelCode::from_wire)?;
+    let tolerance = match (model, header.tolerance) {
+        (ModelCode::Auto, t) if t == 0.0 => Some(crate::DEFAULT_TOLERANCE),
+        (ModelCode::Auto, t) if t.is_finite() && t > 0.0 && t < 1.0 => Some(t),
+        (ModelCode::Auto, t) => {
+            return Err(ProtocolError::new(
+                BadHeader,
+                format!("tolerance must be 0 (default) or in (0, 1), got {t}"),
+            ));
+        }
+        (_, t) if t == 0.0 => Option::None,
+        (named, t) => {
+            return Err(ProtocolError::new(
+                BadHeader,
+                format!("tolerance {t} applies to model auto, not to {named:?}"),
+            ));
+        }
+    };
     let boundary = known("boundary", header.boundary, BoundaryCode::from_wire)?;
     let integrator = known("integrator", header.integrator, IntegratorCode::from_wire)?;
     let on_contact = known("on_contact", header.on_contact, OnContact::from_wire)?;
@@ -203,6 +223,7 @@ pub fn validate_scene(
     let mut scene = Scene {
         kind,
         model,
+        tolerance,
         boundary,
         box_length,
         scales,

@@ -114,8 +114,11 @@ pub struct RequestHeader {
     pub integrator: u32,
     /// Advance: [`crate::OnContact`] as `u32`.
     pub on_contact: u32,
+    /// With model `auto`: the largest relative error of each body's resistance allowed,
+    /// in `(0, 1)`; 0 means the default, 1e-2 (must be 0 with a named model).
+    pub tolerance: f64,
     /// Reserved, zero.
-    pub reserved: [u64; 4],
+    pub reserved: [u64; 3],
 }
 
 /// A contact found while advancing (56 bytes, alignment 8).
@@ -175,8 +178,11 @@ pub struct ResponseHeader {
     pub events: [WireContact; MAX_EVENTS],
     /// Readable message: the error, the warning, or for hello the service's description.
     pub message: [u8; MESSAGE_LEN],
+    /// With model `auto`: the estimated relative error of the chosen model on the body
+    /// resistance; 0 otherwise.
+    pub estimated_error: f64,
     /// Reserved, zero.
-    pub reserved: [u64; 4],
+    pub reserved: [u64; 3],
 }
 
 impl RequestHeader {
@@ -210,7 +216,8 @@ impl Default for RequestHeader {
             seed: 0,
             integrator: 0,
             on_contact: 0,
-            reserved: [0; 4],
+            tolerance: 0.0,
+            reserved: [0; 3],
         }
     }
 }
@@ -232,7 +239,8 @@ impl Default for ResponseHeader {
             steps: 0,
             events: [WireContact::default(); MAX_EVENTS],
             message: [0; MESSAGE_LEN],
-            reserved: [0; 4],
+            estimated_error: 0.0,
+            reserved: [0; 3],
         }
     }
 }
@@ -283,7 +291,8 @@ const _: () = {
     assert!(offset_of!(WireEntry, force) == 128 && offset_of!(WireEntry, torque) == 152);
     assert!(size_of::<RequestHeader>() == 128 && align_of::<RequestHeader>() == 8);
     assert!(offset_of!(RequestHeader, radius) == 24 && offset_of!(RequestHeader, seed) == 80);
-    assert!(offset_of!(RequestHeader, reserved) == 96);
+    assert!(offset_of!(RequestHeader, tolerance) == 96);
+    assert!(offset_of!(RequestHeader, reserved) == 104);
     assert!(size_of::<WireContact>() == 56 && align_of::<WireContact>() == 8);
     assert!(size_of::<ResponseHeader>() == 1248 && align_of::<ResponseHeader>() == 8);
     assert!(offset_of!(ResponseHeader, wall_ns) == 40 && offset_of!(ResponseHeader, events) == 64);

@@ -124,7 +124,8 @@ fn layouts() -> Vec<Layout> {
             seed: u64,
             integrator: u32,
             on_contact: u32,
-            reserved: [u64; 4],
+            tolerance: f64,
+            reserved: [u64; 3],
         }),
         layout!(WireContact => "easd_wire_contact" {
             time: f64,
@@ -151,7 +152,8 @@ fn layouts() -> Vec<Layout> {
             steps: u64,
             events: [WireContact; MAX_EVENTS],
             message: [u8; MESSAGE_LEN],
-            reserved: [u64; 4],
+            estimated_error: f64,
+            reserved: [u64; 3],
         }),
     ]
 }

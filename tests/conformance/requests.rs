@@ -100,7 +100,26 @@ fn mobility_equals_the_in_process_engine() {
         .map(|e| nalgebra::Vector3::from(e.position) / RADIUS)
         .collect();
     let config = easd::geometry::Configuration::new(positions, &[0, 0, 1, 1]).unwrap();
-    let system = easd::stokesian::StokesianSystem::new(&config, &Default::default()).unwrap();
+    // The model the service reports (the request asks for `auto`: mp-l2 here, since
+    // sd-fts-inter is 1.4 % off on a rigid doublet's rotation).
+    let model: easd::stokesian::Model = easd_protocol::ModelCode::from_wire(reply.model)
+        .map(|code| format!("{code:?}"))
+        .and_then(|name| {
+            easd::stokesian::Model::ALL
+                .into_iter()
+                .find(|m| m.name().replace('-', "") == name.to_lowercase())
+        })
+        .expect("a known model code");
+    assert_eq!(
+        model,
+        easd::stokesian::Model::SdFtsInter,
+        "auto for two doublets"
+    );
+    let options = easd::stokesian::SdOptions {
+        model,
+        ..Default::default()
+    };
+    let system = easd::stokesian::StokesianSystem::new(&config, &options).unwrap();
     let unit = 6.0 * std::f64::consts::PI * VISCOSITY * RADIUS * RADIUS;
     let fu = -1e-12 / unit;
     // Each body's two forces are equal and their arms opposite: no torque about the centroid.

@@ -83,7 +83,8 @@ class RequestHeader(ctypes.Structure):
         ("seed", ctypes.c_uint64),
         ("integrator", ctypes.c_uint32),
         ("on_contact", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint64 * 4),
+        ("tolerance", ctypes.c_double),
+        ("reserved", ctypes.c_uint64 * 3),
     ]
 
     @classmethod
@@ -128,7 +129,8 @@ class ResponseHeader(ctypes.Structure):
         ("steps", ctypes.c_uint64),
         ("events", WireContact * MAX_EVENTS),
         ("message", ctypes.c_uint8 * MESSAGE_LEN),
-        ("reserved", ctypes.c_uint64 * 4),
+        ("estimated_error", ctypes.c_double),
+        ("reserved", ctypes.c_uint64 * 3),
     ]
 
     @classmethod

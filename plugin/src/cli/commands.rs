@@ -17,8 +17,8 @@ use crate::geometry::{
 };
 use crate::periodic::{EwaldInfo, PeriodicCell};
 use crate::stokesian::{
-    drag_along, Boundary as SdBoundary, DragError, Model, NearFieldOptions, SdError, SdOptions,
-    StokesianSystem, UnknownModel,
+    choose_auto, drag_along, AutoError, Boundary as SdBoundary, DragError, Model, NearFieldOptions,
+    SdError, SdOptions, StokesianSystem, UnknownModel, DEFAULT_TOLERANCE,
 };
 use nalgebra::{DMatrix, Vector3};
 use serde_json::json;
@@ -67,6 +67,9 @@ pub enum CliError {
     /// Unknown model name.
     #[error(transparent)]
     Model(#[from] UnknownModel),
+    /// `auto` could not choose a model (tolerance out of range or unreachable).
+    #[error(transparent)]
+    Auto(#[from] AutoError),
     /// The output file could not be written.
     #[error("cannot write {path}: {reason}")]
     Write {
@@ -81,6 +84,20 @@ pub enum CliError {
     /// The service could not start or failed.
     #[error(transparent)]
     Serve(#[from] crate::service::ServeError),
+}
+
+impl CliError {
+    /// The process exit code: 2 for input that names an impossible request (bad option
+    /// values, unknown names), as for clap's own usage errors; 1 for everything else.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Usage(_)
+            | CliError::Model(_)
+            | CliError::Integrator(_)
+            | CliError::Auto(AutoError::Tolerance(_)) => 2,
+            _ => 1,
+        }
+    }
 }
 
 /// Runs a parsed command line and returns what to print.
@@ -100,6 +117,8 @@ pub fn run(cli: &Cli) -> Result<String, CliError> {
 struct Scene {
     config: Configuration,
     options: SdOptions,
+    /// `auto`'s estimate of the chosen model's error (`None` for a model given by name).
+    estimated_error: Option<f64>,
 }
 
 pub(super) fn read_geometry(file: &std::path::Path) -> Result<XyzGeometry, CliError> {
@@ -113,7 +132,18 @@ pub(super) fn read_geometry(file: &std::path::Path) -> Result<XyzGeometry, CliEr
 
 fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
     let boundary = scene_boundary(&args.boundary)?;
-    let model: Model = args.model.parse()?;
+    let auto = args.model == "auto";
+    let named: Option<Model> = if auto {
+        None
+    } else {
+        Some(args.model.parse()?)
+    };
+    if args.tolerance.is_some() && !auto {
+        return Err(CliError::Usage(format!(
+            "--tolerance applies to --model auto, not to the named model {}",
+            args.model
+        )));
+    }
     if let Some(cutoff) = args
         .lubrication_cutoff
         .filter(|c| !(c.is_finite() && *c >= 2.0))
@@ -132,6 +162,14 @@ fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
             .map_err(SdError::from)?;
         config = Configuration::new(whole, &xyz.labels)?;
     }
+    let (model, estimated_error) = match named {
+        Some(model) => (model, None),
+        None => {
+            let tolerance = args.tolerance.unwrap_or(DEFAULT_TOLERANCE);
+            let choice = choose_auto(&config, &boundary, tolerance)?;
+            (choice.model, Some(choice.estimated_error))
+        }
+    };
     let options = SdOptions {
         model,
         near_field: NearFieldOptions {
@@ -140,7 +178,11 @@ fn load_scene(args: &SceneArgs) -> Result<Scene, CliError> {
         },
         boundary,
     };
-    Ok(Scene { config, options })
+    Ok(Scene {
+        config,
+        options,
+        estimated_error,
+    })
 }
 
 /// The boundary of `--boundary`, `--box` and `--ewald-tolerance`.
@@ -252,6 +294,7 @@ fn resistance(args: &ResistanceArgs) -> Result<String, CliError> {
         .collect();
     let value = json!({
         "model": scene.options.model.name(),
+        "estimated_error": scene.estimated_error,
         "n": scene.config.len(),
         "bodies": scene.config.body_labels(),
         "centres": centres(&scene.config),
@@ -289,6 +332,7 @@ fn drag(args: &DragArgs) -> Result<String, CliError> {
     let n = scene.config.len() as f64;
     let value = json!({
         "model": scene.options.model.name(),
+        "estimated_error": scene.estimated_error,
         "n": scene.config.len(),
         "bodies": scene.config.body_labels(),
         "direction": direction.normalize().as_slice(),

@@ -232,9 +232,14 @@ pub struct CharacterizeArgs {
 pub struct SceneArgs {
     /// XYZ geometry file (units of the sphere radius a).
     pub file: PathBuf,
-    /// Model: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter.
-    #[arg(long, default_value = "sd-fts")]
+    /// Model: auto (the cheapest rung within --tolerance, see docs/physics.md), rpy-ft,
+    /// rpy-fts, sd-ft, sd-fts, sd-fts-inter, mp-l1, mp-l2, mp-l3, mp-l4.
+    #[arg(long, default_value = "auto")]
     pub model: String,
+    /// With --model auto: the largest relative error of the body resistance allowed, in
+    /// (0, 1) [default: 0.01].
+    #[arg(long)]
+    pub tolerance: Option<f64>,
     /// The fluid's boundary.
     #[command(flatten)]
     pub boundary: BoundaryArgs,

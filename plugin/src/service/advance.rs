@@ -6,7 +6,7 @@
 //! which a lone sphere moves 0.05 radii. Failures keep the service's promise: an unstable
 //! or overlapping step is a `Discard` (retry with a smaller `dt`), never a state.
 
-use super::scene_loads::{map_geometry_error, model_for, sd_error};
+use super::scene_loads::{map_geometry_error, sd_error};
 use crate::dynamics::{
     advance, body_velocities, AdvanceOptions, ContactOutcome, DynamicsError, Integrator,
     OnContact as EngineOnContact, Scene as DynamicScene,
@@ -27,6 +27,7 @@ const DEFAULT_STEP_DISPLACEMENT: f64 = 0.05;
 pub(super) fn advance_scene(
     scene: &Scene,
     config: &crate::geometry::Configuration,
+    model: crate::stokesian::Model,
     request: &[WireEntry],
     out: &mut Vec<WireEntry>,
     header: &mut ResponseHeader,
@@ -49,7 +50,7 @@ pub(super) fn advance_scene(
         ));
     }
     let sd = SdOptions {
-        model: model_for(scene.model),
+        model,
         ..SdOptions::default()
     };
     let speed = force.norm().max(f64::MIN_POSITIVE);

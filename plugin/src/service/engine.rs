@@ -156,13 +156,27 @@ impl Engine {
         let labels: Vec<i64> = scene.sphere_body.iter().map(|&b| b as i64).collect();
         let config =
             Configuration::new(positions, &labels).map_err(|e| map_geometry_error(&e, &scene))?;
-        let model = model_for(scene.model);
-        header.model = model_code(model);
+        let boundary = boundary_for(&scene)?;
+        let model = if scene.kind == RequestKind::Validate {
+            None
+        } else {
+            let (model, estimated_error) = model_for(&scene, &config, &boundary)?;
+            header.model = model_code(model);
+            if let Some(error) = estimated_error {
+                header.estimated_error = error;
+                header.set_message(&format!(
+                    "auto chose {model}, estimated error {error:.2e} (tolerance {:.0e})",
+                    scene.tolerance.unwrap_or_default()
+                ));
+            }
+            Some(model)
+        };
         let options = SdOptions {
-            model,
-            boundary: boundary_for(&scene)?,
+            model: model.unwrap_or_default(),
+            boundary,
             ..SdOptions::default()
         };
+        let model = options.model;
         match scene.kind {
             RequestKind::Validate => {
                 let none = Solution {
@@ -209,7 +223,7 @@ impl Engine {
             RequestKind::Characterise => {
                 characterise(&scene, &config, model, entries, out, header)?
             }
-            RequestKind::Advance => advance_scene(&scene, &config, entries, out, header)?,
+            RequestKind::Advance => advance_scene(&scene, &config, model, entries, out, header)?,
             RequestKind::Hello | RequestKind::Shutdown => unreachable!("answered above"),
         }
         Ok(false)

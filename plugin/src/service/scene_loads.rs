@@ -3,16 +3,40 @@
 
 use crate::geometry::{Configuration, GeometryError};
 use crate::periodic::{PeriodicError, SolveError};
-use crate::stokesian::{IterativeSdError, Model, SdError};
+use crate::stokesian::{choose_auto, AutoError, Boundary, IterativeSdError, Model, SdError};
 use easd_protocol::{ErrorCode, ModelCode, ProtocolError, Scene};
 use nalgebra::Vector3;
 
-/// The engine model for a requested code. `auto` is sd-fts, the engine default (accurate
-/// for rigid bodies at any separation), in free space and in a periodic cell (whose
-/// Ewald far field has the stresslets too).
-pub(super) fn model_for(code: ModelCode) -> Model {
+/// The engine model for a request, with `auto`'s estimated error: `auto` is the cheapest
+/// rung within the request's tolerance for every body ([`crate::stokesian::choose_auto`];
+/// a tolerance no model reaches is `ModelFailure`), a named code its model.
+pub(super) fn model_for(
+    scene: &Scene,
+    config: &Configuration,
+    boundary: &Boundary,
+) -> Result<(Model, Option<f64>), ProtocolError> {
+    let Some(tolerance) = scene.tolerance.filter(|_| scene.model == ModelCode::Auto) else {
+        return Ok((named_model(scene.model), None));
+    };
+    match choose_auto(config, boundary, tolerance) {
+        Ok(choice) => Ok((choice.model, Some(choice.estimated_error))),
+        Err(AutoError::Sd(error)) => Err(sd_error(error)),
+        Err(AutoError::Tolerance(_)) => Err(ProtocolError::new(
+            ErrorCode::BadHeader,
+            format!("tolerance {tolerance} is not in (0, 1)"),
+        )),
+        Err(error @ AutoError::Unreachable { .. }) => Err(ProtocolError::new(
+            ErrorCode::ModelFailure,
+            error.to_string(),
+        )),
+    }
+}
+
+/// The model of a named code (`auto` falls back to sd-fts-inter where no scene is at hand).
+fn named_model(code: ModelCode) -> Model {
     match code {
-        ModelCode::Auto | ModelCode::SdFts => Model::SdFts,
+        ModelCode::Auto => Model::SdFtsInter,
+        ModelCode::SdFts => Model::SdFts,
         ModelCode::RpyFt => Model::RpyFt,
         ModelCode::RpyFts => Model::RpyFts,
         ModelCode::SdFt => Model::SdFt,

@@ -1,6 +1,7 @@
 //! Stokesian Dynamics in an unbounded fluid or a periodic cell ([`Boundary`]): far field by the inverted grand mobility,
 //! near field by pairwise exact two-sphere lubrication, rigid bodies by exact projection.
 
+mod auto;
 mod boundary;
 mod coupled;
 mod coupled_preconditioner;
@@ -13,6 +14,7 @@ mod model;
 mod near_field;
 mod system;
 
+pub use auto::{choose as choose_auto, diagonal_error, AutoChoice, AutoError, DEFAULT_TOLERANCE};
 pub use boundary::{Boundary, DEFAULT_EWALD_TOLERANCE};
 pub use drag::{drag_along, Drag, DragError};
 pub use far_field::FarField;

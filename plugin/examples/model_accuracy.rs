@@ -1,0 +1,219 @@
+//! Speed against accuracy of every model on rigid clusters and aggregates (not a test):
+//! the error of each 6x6 diagonal entry of the rigid-body resistance and of the
+//! torque-free settling mobility along `-y`, against `mp-l4` (the highest order; its own
+//! convergence is reported as the `mp-l3` row), median and worst per model and per shape
+//! family, with the median wall time of one resistance evaluation.
+//!
+//! `cargo run --release -p easd --example model_accuracy [-- CSV]` prints a Markdown table,
+//! writes every (body, model) row to CSV (default `docs/figures/model_accuracy.csv`) and
+//! the chart of error against wall time, one marker per body and model, beside it as SVG
+//! (`docs/figures/model_accuracy.svg`).
+
+use easd::generate::{dlca, tunable, DlcaOptions};
+use easd::geometry::Configuration;
+use easd::render::{log_log_plot_svg, Series};
+use easd::stokesian::{Model, NearFieldOptions, SdOptions, StokesianSystem};
+use nalgebra::{DMatrix, Vector3};
+use std::time::Instant;
+
+/// The ensemble: (family, name, centres).
+fn ensemble() -> Vec<(&'static str, String, Vec<Vector3<f64>>)> {
+    let mut out = Vec::new();
+    for n in [8, 16, 32, 64] {
+        for seed in [1, 2] {
+            let p = dlca(n, seed, &DlcaOptions::default()).expect("dlca");
+            out.push(("dlca", format!("dlca-{n}-{seed}"), p));
+        }
+    }
+    for (n, df) in [(16, 1.8), (32, 2.2), (64, 1.8), (64, 2.5), (128, 1.8)] {
+        let p = tunable(n, df, 1.3, 7).expect("tunable");
+        out.push(("tunable", format!("tunable-{n}-df{df}"), p));
+    }
+    for n in [2, 3, 6, 15] {
+        let p = (0..n)
+            .map(|i| Vector3::new(2.0 * i as f64 - (n - 1) as f64, 0.0, 0.0))
+            .collect();
+        out.push(("chain", format!("chain-{n}"), p));
+    }
+    let s = 2.0 / 8f64.sqrt();
+    let compact: [(&str, Vec<Vector3<f64>>); 4] = [
+        (
+            "triangle",
+            vec![
+                Vector3::new(-1.0, -0.577_350_269_189_625_8, 0.0),
+                Vector3::new(1.0, -0.577_350_269_189_625_8, 0.0),
+                Vector3::new(0.0, 1.154_700_538_379_251_5, 0.0),
+            ],
+        ),
+        (
+            "tetrahedron",
+            vec![
+                Vector3::new(s, s, s),
+                Vector3::new(s, -s, -s),
+                Vector3::new(-s, s, -s),
+                Vector3::new(-s, -s, s),
+            ],
+        ),
+        (
+            "octahedron",
+            [
+                Vector3::x(),
+                -Vector3::x(),
+                Vector3::y(),
+                -Vector3::y(),
+                Vector3::z(),
+                -Vector3::z(),
+            ]
+            .iter()
+            .map(|v| v * 2f64.sqrt())
+            .collect(),
+        ),
+        (
+            "star-7",
+            std::iter::once(Vector3::zeros())
+                .chain(
+                    [
+                        Vector3::x(),
+                        -Vector3::x(),
+                        Vector3::y(),
+                        -Vector3::y(),
+                        Vector3::z(),
+                        -Vector3::z(),
+                    ]
+                    .map(|v| v * 2.0),
+                )
+                .collect(),
+        ),
+    ];
+    for (name, p) in compact {
+        out.push(("compact", name.to_string(), p));
+    }
+    out
+}
+
+/// (label, model, lubrication cutoff).
+fn cases() -> Vec<(String, Model, Option<f64>)> {
+    let mut out = vec![
+        ("rpy-ft".to_string(), Model::RpyFt, None),
+        ("rpy-fts".into(), Model::RpyFts, None),
+        ("sd-ft".into(), Model::SdFt, None),
+        ("sd-fts (4a)".into(), Model::SdFts, Some(4.0)),
+        ("sd-fts (8a)".into(), Model::SdFts, Some(8.0)),
+        ("sd-fts-inter".into(), Model::SdFtsInter, None),
+    ];
+    for m in [Model::MpL1, Model::MpL2, Model::MpL3, Model::MpL4] {
+        out.push((m.name().to_string(), m, None));
+    }
+    out
+}
+
+fn evaluate(p: &[Vector3<f64>], model: Model, cutoff: Option<f64>) -> (DMatrix<f64>, f64) {
+    let config = Configuration::single_body(p.to_vec()).expect("valid body");
+    let options = SdOptions {
+        model,
+        near_field: NearFieldOptions {
+            cutoff,
+            ..NearFieldOptions::default()
+        },
+        ..SdOptions::default()
+    };
+    let start = Instant::now();
+    let r = StokesianSystem::new(&config, &options)
+        .expect("model")
+        .body_resistance();
+    (r, start.elapsed().as_secs_f64())
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let csv_path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "docs/figures/model_accuracy.csv".into());
+    let bodies = ensemble();
+    let cases = cases();
+    let mut csv = String::from("family,body,n,model,worst_diagonal_error,settling_error,wall_s\n");
+    // errors[case] = (diag errors, settling errors, times, worst body)
+    let mut diag: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
+    let mut settle: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
+    let mut worst_body: Vec<(f64, String)> = vec![(0.0, String::new()); cases.len()];
+    for (family, name, p) in &bodies {
+        let results: Vec<(DMatrix<f64>, f64)> =
+            cases.iter().map(|(_, m, c)| evaluate(p, *m, *c)).collect();
+        let truth = &results[cases.len() - 1].0;
+        let settling = |r: &DMatrix<f64>| r.clone().try_inverse().expect("SPD")[(1, 1)];
+        let s_truth = settling(truth);
+        for (k, (label, _, _)) in cases.iter().enumerate() {
+            let (r, t) = &results[k];
+            let d = (0..6)
+                .map(|i| ((r[(i, i)] - truth[(i, i)]) / truth[(i, i)]).abs())
+                .fold(0.0, f64::max);
+            let s = ((settling(r) - s_truth) / s_truth).abs();
+            diag[k].push(d);
+            settle[k].push(s);
+            times[k].push(*t);
+            if d > worst_body[k].0 {
+                worst_body[k] = (d, name.clone());
+            }
+            csv += &format!(
+                "{family},{name},{},{label},{d:.3e},{s:.3e},{t:.4e}\n",
+                p.len()
+            );
+        }
+        eprintln!("{name}: done");
+    }
+    std::fs::write(&csv_path, csv).expect("CSV written");
+    let colours = [
+        "#1f77b4", "#aec7e8", "#d62728", "#ff7f0e", "#ffbb78", "#9467bd", "#2ca02c", "#98df8a",
+        "#17becf", "#000000",
+    ];
+    let series: Vec<Series> = cases
+        .iter()
+        .enumerate()
+        .take(cases.len() - 1)
+        .map(|(k, (label, _, _))| Series {
+            label: label.clone(),
+            points: times[k]
+                .iter()
+                .copied()
+                .zip(diag[k].iter().copied())
+                .collect(),
+            fit: None,
+            colour: colours[k % colours.len()].into(),
+        })
+        .collect();
+    let svg = log_log_plot_svg(
+        "Rigid-body resistance: error against cost, per body and model",
+        "wall time of one 6x6 evaluation (s, 2 cores)",
+        "worst relative error of a diagonal entry (against mp-l4)",
+        &series,
+    );
+    std::fs::write(std::path::Path::new(&csv_path).with_extension("svg"), svg)
+        .expect("SVG written");
+    println!(
+        "{} bodies (N = 2 ... 128); error against mp-l4; wall time of one 6x6 evaluation\n",
+        bodies.len()
+    );
+    println!("| model | median worst-diagonal error | worst (body) | median settling error | worst settling | median wall |");
+    println!("|---|---|---|---|---|---|");
+    for (k, (label, _, _)) in cases.iter().enumerate().take(cases.len() - 1) {
+        println!(
+            "| {label} | {:.2e} | {:.2e} ({}) | {:.2e} | {:.2e} | {:.4} s |",
+            median(diag[k].clone()),
+            worst_body[k].0,
+            worst_body[k].1,
+            median(settle[k].clone()),
+            settle[k].iter().copied().fold(0.0, f64::max),
+            median(times[k].clone()),
+        );
+    }
+    let k = cases.len() - 1;
+    println!(
+        "| mp-l4 (reference) | 0 | 0 | 0 | 0 | {:.4} s |",
+        median(times[k].clone())
+    );
+}

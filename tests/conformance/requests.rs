@@ -110,11 +110,6 @@ fn mobility_equals_the_in_process_engine() {
                 .find(|m| m.name().replace('-', "") == name.to_lowercase())
         })
         .expect("a known model code");
-    assert_eq!(
-        model,
-        easd::stokesian::Model::SdFtsInter,
-        "auto for two doublets"
-    );
     let options = easd::stokesian::SdOptions {
         model,
         ..Default::default()

@@ -12,7 +12,9 @@
 use easd::generate::{dlca, tunable, DlcaOptions};
 use easd::geometry::Configuration;
 use easd::render::{log_log_plot_svg, Series};
-use easd::stokesian::{Model, NearFieldOptions, SdOptions, StokesianSystem};
+use easd::stokesian::{
+    choose_auto, Boundary, Model, NearFieldOptions, SdOptions, StokesianSystem, DEFAULT_TOLERANCE,
+};
 use nalgebra::{DMatrix, Vector3};
 use std::time::Instant;
 
@@ -91,7 +93,8 @@ fn ensemble() -> Vec<(&'static str, String, Vec<Vector3<f64>>)> {
     out
 }
 
-/// (label, model, lubrication cutoff).
+/// (label, model, lubrication cutoff); `auto` is listed by the model it stands for in
+/// [`evaluate`] (`Model::DEFAULT` is never `auto`, so the slot is marked by its label).
 fn cases() -> Vec<(String, Model, Option<f64>)> {
     let mut out = vec![
         ("rpy-ft".to_string(), Model::RpyFt, None),
@@ -101,14 +104,25 @@ fn cases() -> Vec<(String, Model, Option<f64>)> {
         ("sd-fts (8a)".into(), Model::SdFts, Some(8.0)),
         ("sd-fts-inter".into(), Model::SdFtsInter, None),
     ];
+    out.push(("auto (tolerance 1e-2)".into(), Model::MpL1, Some(f64::NAN)));
     for m in [Model::MpL1, Model::MpL2, Model::MpL3, Model::MpL4] {
         out.push((m.name().to_string(), m, None));
     }
     out
 }
 
+/// The 6x6 resistance and the wall time; a NaN cutoff marks `auto` (its time includes the
+/// ladder).
 fn evaluate(p: &[Vector3<f64>], model: Model, cutoff: Option<f64>) -> (DMatrix<f64>, f64) {
     let config = Configuration::single_body(p.to_vec()).expect("valid body");
+    let start = Instant::now();
+    let (model, cutoff) = match cutoff {
+        Some(c) if c.is_nan() => {
+            let choice = choose_auto(&config, &Boundary::Free, DEFAULT_TOLERANCE).expect("auto");
+            (choice.model, None)
+        }
+        _ => (model, cutoff),
+    };
     let options = SdOptions {
         model,
         near_field: NearFieldOptions {
@@ -117,7 +131,6 @@ fn evaluate(p: &[Vector3<f64>], model: Model, cutoff: Option<f64>) -> (DMatrix<f
         },
         ..SdOptions::default()
     };
-    let start = Instant::now();
     let r = StokesianSystem::new(&config, &options)
         .expect("model")
         .body_resistance();
@@ -181,6 +194,9 @@ fn main() {
                 .iter()
                 .copied()
                 .zip(diag[k].iter().copied())
+                // Exact cases (errors at round-off, e.g. every model but rpy-* on a
+                // doublet) are left out of the chart: they would only stretch its axis.
+                .filter(|&(_, e)| e > 1e-8)
                 .collect(),
             fit: None,
             colour: colours[k % colours.len()].into(),

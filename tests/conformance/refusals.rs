@@ -3,7 +3,7 @@
 
 use crate::harness::{header, Harness, RADIUS};
 use crate::requests::{body, doublet, sphere};
-use easd_protocol::{ErrorCode, RequestHeader, RequestKind, Status, WireEntry};
+use easd_protocol::{ErrorCode, ModelCode, RequestHeader, RequestKind, Status, WireEntry};
 
 fn refused(h: &mut Harness, request: RequestHeader, entries: &[WireEntry], code: ErrorCode) {
     let (reply, out) = h.call(request, entries);
@@ -103,6 +103,48 @@ fn each_bad_input_has_its_own_code() {
     periodic.model = 0;
     periodic.box_length = 1.5 * RADIUS;
     refused(&mut h, periodic, &good, ErrorCode::BadHeader);
+
+    // The multipole rung is free-space only: a periodic scene with mp-l2 is Unsupported.
+    let mut periodic_multipole = periodic;
+    periodic_multipole.model = ModelCode::MpL2 as u32;
+    periodic_multipole.box_length = 20.0 * RADIUS;
+    refused(&mut h, periodic_multipole, &good, ErrorCode::Unsupported);
+
+    // `auto`'s tolerance: outside (0, 1), or given with a named model, is BadHeader; one
+    // that no rung reaches is ModelFailure.
+    for tolerance in [1.5, -0.1, f64::NAN] {
+        let mut bad_tolerance = mobility;
+        bad_tolerance.tolerance = tolerance;
+        refused(&mut h, bad_tolerance, &good, ErrorCode::BadHeader);
+    }
+    let mut named_with_tolerance = mobility;
+    named_with_tolerance.model = ModelCode::SdFts as u32;
+    named_with_tolerance.tolerance = 0.01;
+    refused(&mut h, named_with_tolerance, &good, ErrorCode::BadHeader);
+    let triangle = vec![
+        sphere(
+            20,
+            0,
+            [-1.0, -0.577_350_269_189_625_8, 0.0],
+            [0.0, -1e-12, 0.0],
+        ),
+        sphere(
+            21,
+            0,
+            [1.0, -0.577_350_269_189_625_8, 0.0],
+            [0.0, -1e-12, 0.0],
+        ),
+        sphere(
+            22,
+            0,
+            [0.0, 1.154_700_538_379_251_5, 0.0],
+            [0.0, -1e-12, 0.0],
+        ),
+        body(0),
+    ];
+    let mut unreachable = mobility;
+    unreachable.tolerance = 1e-12;
+    refused(&mut h, unreachable, &triangle, ErrorCode::ModelFailure);
 
     let too_many: Vec<WireEntry> = (0..easd_protocol::limits::MAX_SPHERES as u64 + 1)
         .map(|i| sphere(i, 0, [3.0 * i as f64, 0.0, 0.0], [0.0; 3]))

@@ -383,3 +383,35 @@ fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
         }
     }
 }
+
+#[test]
+fn auto_reports_its_choice_and_estimate_and_named_multipoles_are_honoured() {
+    // `auto` on a rigid doublet: the multipole ladder agrees at once (two spheres are exact
+    // at every order), so mp-l2 with an estimate at the intra-body gap's rounding (< 1e-5),
+    // in the header and the message. A named mp-l3 is used and reported as such, with no
+    // estimate, and gives the same velocities (both exact for a doublet, to 1e-6).
+    let mut h = Harness::start();
+    let (auto, auto_out) = h.call(header(RequestKind::Mobility), &doublet());
+    assert_eq!(auto.status, Status::Ok as u32, "{}", auto.message_text());
+    assert_eq!(auto.model, easd_protocol::ModelCode::MpL2 as u32);
+    assert!(auto.estimated_error < 1e-5, "{}", auto.estimated_error);
+    assert!(
+        auto.message_text().contains("auto chose mp-l2"),
+        "{}",
+        auto.message_text()
+    );
+    let mut named = header(RequestKind::Mobility);
+    named.model = easd_protocol::ModelCode::MpL3 as u32;
+    let (reply, out) = h.call(named, &doublet());
+    assert_eq!(reply.status, Status::Ok as u32, "{}", reply.message_text());
+    assert_eq!(reply.model, easd_protocol::ModelCode::MpL3 as u32);
+    assert_eq!(reply.estimated_error, 0.0);
+    assert_eq!(out.len(), auto_out.len());
+    for (a, b) in auto_out.iter().zip(&out) {
+        assert_eq!(a.id, b.id);
+        for k in 0..3 {
+            let scale = a.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!((a.velocity[k] - b.velocity[k]).abs() <= 1e-6 * scale);
+        }
+    }
+}

@@ -17,6 +17,21 @@ pub fn multipole_anchors() -> serde_json::Value {
     serde_json::from_str(include_str!("data/multipole-anchors.json")).expect("valid JSON")
 }
 
+/// Asserts that the in-repo copy `in_repo` of `shared/reference/NAME` equals the shared
+/// file when the checkout has one beside it (CI and developers do; a bare clone may not).
+pub fn assert_copy_is_current(name: &str, in_repo: serde_json::Value) {
+    let shared = format!(
+        "{}/../../shared/reference/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let Ok(text) = std::fs::read_to_string(&shared) else {
+        eprintln!("{shared} not present; using the in-repo copy");
+        return;
+    };
+    let shared: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    assert_eq!(shared, in_repo, "tests/data/{name} is stale");
+}
+
 /// A numeric array of the reference data at a `/`-separated JSON pointer.
 pub fn reference_array(pointer: &str) -> Vec<f64> {
     validation_data()

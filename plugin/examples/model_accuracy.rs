@@ -13,7 +13,8 @@ use easd::generate::{dlca, tunable, DlcaOptions};
 use easd::geometry::Configuration;
 use easd::render::{log_log_plot_svg, Series};
 use easd::stokesian::{
-    choose_auto, Boundary, Model, NearFieldOptions, SdOptions, StokesianSystem, DEFAULT_TOLERANCE,
+    choose_auto, diagonal_error, Boundary, Model, NearFieldOptions, SdOptions, StokesianSystem,
+    DEFAULT_TOLERANCE,
 };
 use nalgebra::{DMatrix, Vector3};
 use std::time::Instant;
@@ -27,17 +28,37 @@ fn ensemble() -> Vec<(&'static str, String, Vec<Vector3<f64>>)> {
             out.push(("dlca", format!("dlca-{n}-{seed}"), p));
         }
     }
-    for (n, df) in [(16, 1.8), (32, 2.2), (64, 1.8), (64, 2.5), (128, 1.8)] {
+    out.push((
+        "dlca",
+        "dlca-24-3".to_string(),
+        dlca(24, 3, &DlcaOptions::default()).expect("dlca"),
+    ));
+    for (n, df) in [
+        (16, 1.8),
+        (32, 2.2),
+        (48, 2.0),
+        (64, 1.8),
+        (64, 2.5),
+        (128, 1.8),
+    ] {
         let p = tunable(n, df, 1.3, 7).expect("tunable");
         out.push(("tunable", format!("tunable-{n}-df{df}"), p));
     }
-    for n in [2, 3, 6, 15] {
+    for n in [2, 3, 6, 10, 15] {
         let p = (0..n)
             .map(|i| Vector3::new(2.0 * i as f64 - (n - 1) as f64, 0.0, 0.0))
             .collect();
         out.push(("chain", format!("chain-{n}"), p));
     }
     let s = 2.0 / 8f64.sqrt();
+    let axes = [
+        Vector3::x(),
+        -Vector3::x(),
+        Vector3::y(),
+        -Vector3::y(),
+        Vector3::z(),
+        -Vector3::z(),
+    ];
     let compact: [(&str, Vec<Vector3<f64>>); 4] = [
         (
             "triangle",
@@ -56,34 +77,11 @@ fn ensemble() -> Vec<(&'static str, String, Vec<Vector3<f64>>)> {
                 Vector3::new(-s, -s, s),
             ],
         ),
-        (
-            "octahedron",
-            [
-                Vector3::x(),
-                -Vector3::x(),
-                Vector3::y(),
-                -Vector3::y(),
-                Vector3::z(),
-                -Vector3::z(),
-            ]
-            .iter()
-            .map(|v| v * 2f64.sqrt())
-            .collect(),
-        ),
+        ("octahedron", axes.iter().map(|v| v * 2f64.sqrt()).collect()),
         (
             "star-7",
             std::iter::once(Vector3::zeros())
-                .chain(
-                    [
-                        Vector3::x(),
-                        -Vector3::x(),
-                        Vector3::y(),
-                        -Vector3::y(),
-                        Vector3::z(),
-                        -Vector3::z(),
-                    ]
-                    .map(|v| v * 2.0),
-                )
+                .chain(axes.iter().map(|v| v * 2.0))
                 .collect(),
         ),
     ];
@@ -154,12 +152,29 @@ fn main() {
     let mut settle: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
     let mut times: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
     let mut worst_body: Vec<(f64, String)> = vec![(0.0, String::new()); cases.len()];
+    // mp-l4's own error, extrapolated from its last two steps (geometric convergence).
+    let mut reference_error = Vec::new();
     for (family, name, p) in &bodies {
         let results: Vec<(DMatrix<f64>, f64)> =
             cases.iter().map(|(_, m, c)| evaluate(p, *m, *c)).collect();
         let truth = &results[cases.len() - 1].0;
         let settling = |r: &DMatrix<f64>| r.clone().try_inverse().expect("SPD")[(1, 1)];
         let s_truth = settling(truth);
+        let rung = |model: Model| {
+            let k = cases
+                .iter()
+                .position(|c| c.1 == model && c.2.is_none())
+                .expect("a rung");
+            &results[k].0
+        };
+        let last = diagonal_error(rung(Model::MpL3), truth);
+        let before = diagonal_error(rung(Model::MpL2), rung(Model::MpL3));
+        let rate = last / before;
+        reference_error.push(if rate < 1.0 {
+            last * rate / (1.0 - rate)
+        } else {
+            last
+        });
         for (k, (label, _, _)) in cases.iter().enumerate() {
             let (r, t) = &results[k];
             let d = (0..6)
@@ -231,5 +246,10 @@ fn main() {
     println!(
         "| mp-l4 (reference) | 0 | 0 | 0 | 0 | {:.4} s |",
         median(times[k].clone())
+    );
+    println!(
+        "\nmp-l4's own error, extrapolated from its last two steps (|l4 - l3| q/(1 - q), q = |l4 - l3|/|l3 - l2|): median {:.1e}, worst {:.1e}",
+        median(reference_error.clone()),
+        reference_error.iter().copied().fold(0.0, f64::max)
     );
 }

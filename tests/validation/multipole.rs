@@ -11,20 +11,7 @@ const MULTIPOLE: [Model; 4] = [Model::MpL1, Model::MpL2, Model::MpL3, Model::MpL
 
 #[test]
 fn copy_of_the_multipole_anchors_is_current() {
-    let shared = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../shared/reference/multipole-anchors.json"
-    );
-    let Ok(text) = std::fs::read_to_string(shared) else {
-        eprintln!("{shared} not present; using the in-repo copy");
-        return;
-    };
-    let shared: serde_json::Value = serde_json::from_str(&text).unwrap();
-    assert_eq!(
-        shared,
-        multipole_anchors(),
-        "tests/data/multipole-anchors.json is stale"
-    );
+    easd_tests::assert_copy_is_current("multipole-anchors.json", multipole_anchors());
 }
 
 #[test]

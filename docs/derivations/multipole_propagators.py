@@ -253,7 +253,7 @@ def main():
     out.write("/// Coaxial pair block (source at `R z`, receiver at the origin): `(row, column, p, c0, c2)`,\n")
     out.write("/// the entry `M[row][column] = c0 R^-p + c2 R^-(p+2)`, indices in the order of\n")
     out.write("/// `super::basis::index`; entries not listed vanish by axial symmetry.\n")
-    out.write(f"pub const COAXIAL: [(u16, u16, u8, f64, f64); {len(terms)}] = [\n")
+    out.write(f"pub static COAXIAL: [(u16, u16, u8, f64, f64); {len(terms)}] = [\n")
     for a, b, p, c0, c2 in terms:
         out.write(f"    ({a}, {b}, {p}, {float(c0)!r}, {float(c2)!r}),\n")
     out.write("];\n")

@@ -166,7 +166,7 @@ pub fn validate_scene(
     };
     let model = known("model", header.model, ModelCode::from_wire)?;
     let tolerance = match (model, header.tolerance) {
-        (ModelCode::Auto, t) if t == 0.0 => Some(crate::DEFAULT_TOLERANCE),
+        (ModelCode::Auto, 0.0) => Some(crate::DEFAULT_TOLERANCE),
         (ModelCode::Auto, t) if t.is_finite() && t > 0.0 && t < 1.0 => Some(t),
         (ModelCode::Auto, t) => {
             return Err(ProtocolError::new(
@@ -174,7 +174,7 @@ pub fn validate_scene(
                 format!("tolerance must be 0 (default) or in (0, 1), got {t}"),
             ));
         }
-        (_, t) if t == 0.0 => Option::None,
+        (_, 0.0) => Option::None,
         (named, t) => {
             return Err(ProtocolError::new(
                 BadHeader,

@@ -4,7 +4,7 @@
 //! lubrication correction.
 //!
 //! The force density on each sphere is expanded in the vector spherical harmonics of
-//! degree `1 ..= L` ([`basis`]), the no-slip condition is projected onto the same functions
+//! degree `1 ..= L` (module `basis`), the no-slip condition is projected onto the same functions
 //! (a Galerkin method, equivalent to truncating the multipole expansions of the induced
 //! forces and the incident flows at order `L`), and the F/T friction of the spheres is
 //! `Z_L = C^T M^-1 C` ([`MultipoleFarField`]). The near field that the truncation misses is

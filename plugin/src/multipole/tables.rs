@@ -8,7 +8,7 @@ pub const MAX_ORDER: usize = 5;
 /// Coaxial pair block (source at `R z`, receiver at the origin): `(row, column, p, c0, c2)`,
 /// the entry `M[row][column] = c0 R^-p + c2 R^-(p+2)`, indices in the order of
 /// `super::basis::index`; entries not listed vanish by axial symmetry.
-pub const COAXIAL: [(u16, u16, u8, f64, f64); 1115] = [
+pub static COAXIAL: [(u16, u16, u8, f64, f64); 1115] = [
     (0, 0, 1, 3.1415926535898064, 1.2566370614359499),
     (0, 3, 1, 4.442882938158369, 2.6657297628950687),
     (0, 8, 2, -4.442882938158366, -4.7327290214916016e-14),

@@ -12,7 +12,7 @@ mod scene;
 mod service;
 
 use clap::{Parser, Subcommand};
-use easd_protocol::{EntryKind, OnContact, RequestHeader, RequestKind, WireEntry};
+use easd_protocol::{EntryKind, OnContact, RequestHeader, RequestKind, Status, WireEntry};
 use scene::{HostScene, Sphere};
 use serde_json::json;
 use service::Service;
@@ -101,11 +101,18 @@ fn settle(file: &PathBuf, service: &mut Service) -> Result<serde_json::Value, St
         .find(|e| e.kind == EntryKind::Body as u32)
         .ok_or("no body in the answer")?;
     let v = body.velocity.map(|c| c / RADIUS);
+    let w = body.angular_velocity;
+    // Status OK: the body converged onto a stable terminal state and `time_reached` is
+    // its stationary time; Warning: not converged (the message says why), no such time.
+    let converged = reply.status == Status::Ok as u32;
     Ok(json!({
+        "converged": converged,
         "terminal_velocity": v,
         "terminal_speed": (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt(),
         "orientation": body.orientation,
-        "t_stationary": reply.time_reached,
+        "rotation_rate": (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt(),
+        "message": reply.message_text(),
+        "t_stationary": converged.then_some(reply.time_reached),
         "steps": reply.steps,
     }))
 }

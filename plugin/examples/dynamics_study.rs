@@ -414,7 +414,7 @@ fn dlca_orientations(out: &Path) -> Result<()> {
         let rotated: Vec<_> = body.iter().map(|p| q * p).collect();
         let options = easd::dynamics::SettleOptions {
             dt: 0.1,
-            t_end: 400.0,
+            t_end: Some(400.0),
             window_time: Some(40.0),
             ..Default::default()
         };
@@ -425,7 +425,7 @@ fn dlca_orientations(out: &Path) -> Result<()> {
         println!(
             "DLCA-32 orientation {k}: start speed {:.4}, terminal {:.4} u0, stationary at {:?}",
             summary.samples[0].velocity.norm(),
-            summary.terminal_speed,
+            summary.motion.terminal_speed,
             summary.t_stationary
         );
         lines.push(Line {

@@ -30,7 +30,7 @@ fn settled_drag_reproduces_the_thesis_worked_examples() {
 fn a_settled_dlca_aggregate_shows_posdrags_largest_projected_area() {
     // Thesis ch. 7: posdrag predicts that an aggregate settles in the orientation of its
     // largest projected area perpendicular to gravity, with drag from eq. 7.4. Settle a
-    // DLCA-32 aggregate with SD (rung 1, RK4, 40 a/u0 stationarity window) and compare:
+    // DLCA-32 aggregate with SD (rung 1, RK4, the default stop rule) and compare:
     // the settled orientation's projected area along gravity must be within 1% of
     // posdrag's maximum (measured: 0.08%), and posdrag's drag within its documented +15%
     // band of the SD drag N / U (measured: +7.6%; docs/aggregates.md: +6% to +13%).
@@ -40,12 +40,8 @@ fn a_settled_dlca_aggregate_shows_posdrags_largest_projected_area() {
     use nalgebra::Vector3;
     let body = easd::generate::dlca(32, 9, &easd::generate::DlcaOptions::default()).unwrap();
     let config = easd::geometry::Configuration::single_body(body.clone()).unwrap();
-    let options = SettleOptions {
-        window_time: Some(40.0),
-        ..SettleOptions::default()
-    };
-    let settled = settle(&config, &options).unwrap();
-    assert!(settled.t_stationary.is_some(), "stationary within t_end");
+    let settled = settle(&config, &SettleOptions::default()).unwrap();
+    assert!(settled.converged, "{:?}", settled.reason);
     let gravity = -Vector3::y();
     let in_input_frame = settled.orientation.inverse() * gravity;
     let area = projected_area(&body, &in_input_frame);
@@ -55,7 +51,7 @@ fn a_settled_dlca_aggregate_shows_posdrags_largest_projected_area() {
         "settled area {area} vs posdrag {}",
         predicted.projected_area
     );
-    let sd_drag = 32.0 / settled.terminal_speed;
+    let sd_drag = 32.0 / settled.motion.terminal_speed;
     let excess = predicted.drag / sd_drag - 1.0;
     assert!(
         (0.0..0.15).contains(&excess),

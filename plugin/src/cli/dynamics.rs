@@ -5,12 +5,13 @@ use super::commands::{parse_vector, read_geometry, scene_boundary, CliError};
 use super::{CollideArgs, SettleArgs};
 use crate::dynamics::{
     advance_observed, inclination_deg, settle, AdvanceOptions, ContactEvent, ContactOutcome,
-    Integrator, OnContact, Scene, SettleOptions, TrimerScene, Twist,
+    Integrator, Motion, OnContact, Scene, SettleOptions, SettleSummary, SteadyMotion,
+    TerminalState, TrimerScene, Twist,
 };
 use crate::geometry::{write_xyz, Configuration};
 use crate::stokesian::{Model, SdOptions};
-use nalgebra::Vector3;
-use serde_json::{json, Value};
+use nalgebra::{UnitQuaternion, Vector3};
+use serde_json::{json, Map, Value};
 use std::io::{IsTerminal, Write};
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -48,6 +49,9 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
         integrator,
         gravity,
         window_time: args.window_time,
+        tolerance: args.stationary_tolerance,
+        integrate: !args.fixed_point_only,
+        seeds: args.seeds,
         sd: SdOptions {
             model,
             boundary: scene_boundary(&args.boundary)?,
@@ -98,24 +102,28 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
         }
         write_file(path, &text)?;
     }
-    let q = summary.orientation.quaternion();
-    let v = summary.terminal_velocity;
-    let value = json!({
-        "n": config.len(),
-        "model": model.name(),
-        "integrator": integrator.name(),
-        "terminal_velocity": [v.x, v.y, v.z],
-        "terminal_speed": summary.terminal_speed,
-        "orientation": [q.w, q.i, q.j, q.k],
-        "t_stationary": summary.t_stationary,
-        "steps": summary.steps,
-        "wall_s": wall_s,
-    });
+    let value = settle_json(&summary, &config, model, integrator, wall_s);
     Ok(if args.json {
         value.to_string()
     } else {
+        let m = &summary.motion;
+        let v = m.terminal_velocity;
+        let q = summary.orientation.quaternion();
+        let state = match (summary.converged, m.motion) {
+            (true, Motion::Helical) => format!(
+                "helical: rotation rate {:.6} u0/a, helix radius {:.6} a, pitch {:.6} a",
+                m.rotation_rate,
+                m.helix_radius,
+                m.helix_pitch.unwrap_or(f64::NAN)
+            ),
+            (true, Motion::Translating) => "translating".to_string(),
+            (false, _) => format!(
+                "NOT CONVERGED: {}",
+                summary.reason.as_deref().unwrap_or("unknown")
+            ),
+        };
         format!(
-            "{} spheres, model {}, integrator {}, {} steps, {:.3} s\nterminal velocity [{:.6}, {:.6}, {:.6}] u0 (speed {:.6}), stationary at t = {}\norientation [w,x,y,z] = [{:.6}, {:.6}, {:.6}, {:.6}]\n",
+            "{} spheres, model {}, integrator {}, {} steps, {:.3} s\n{state}\nterminal velocity [{:.6}, {:.6}, {:.6}] u0 (speed {:.6}), stationary at t = {}\norientation [w,x,y,z] = [{:.6}, {:.6}, {:.6}, {:.6}]\n{} stable state(s)\n",
             config.len(),
             model,
             integrator,
@@ -124,16 +132,107 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
             v.x,
             v.y,
             v.z,
-            summary.terminal_speed,
+            m.terminal_speed,
             summary
                 .t_stationary
                 .map_or("not reached".to_string(), |t| format!("{t:.1} a/u0")),
             q.w,
             q.i,
             q.j,
-            q.k
+            q.k,
+            summary.terminal.as_ref().map_or(0, |t| t.stable().count()),
         )
     })
+}
+
+/// The fields of a steady motion (DESIGN section 6 names).
+fn motion_fields(m: &SteadyMotion, orientation: &UnitQuaternion<f64>) -> Map<String, Value> {
+    let v = m.terminal_velocity;
+    let q = orientation.quaternion();
+    let Value::Object(map) = json!({
+        "state": m.motion.name(),
+        "terminal_velocity": [v.x, v.y, v.z],
+        "terminal_speed": m.terminal_speed,
+        "orientation": [q.w, q.i, q.j, q.k],
+        "rotation_rate": m.rotation_rate,
+        "helix_radius": m.helix_radius,
+        "helix_pitch": m.helix_pitch,
+        "right_handed": m.right_handed,
+    }) else {
+        unreachable!("an object literal")
+    };
+    map
+}
+
+/// One steady state: its motion, stability, linearisation and basin.
+fn state_json(s: &TerminalState) -> Value {
+    let mut map = motion_fields(&s.motion, &s.orientation);
+    let n = s.gravity_body;
+    map.insert("stability".into(), json!(s.stability.name()));
+    map.insert("basin_fraction".into(), json!(s.basin_fraction));
+    map.insert(
+        "eigenvalues".into(),
+        json!(s
+            .eigenvalues
+            .iter()
+            .map(|m| [m.re, m.im])
+            .collect::<Vec<_>>()),
+    );
+    map.insert("relaxation_time".into(), json!(s.relaxation_time()));
+    map.insert("gravity_body".into(), json!([n.x, n.y, n.z]));
+    Value::Object(map)
+}
+
+/// The JSON report of `easd settle` (field names: DESIGN section 6).
+fn settle_json(
+    summary: &SettleSummary,
+    config: &Configuration,
+    model: Model,
+    integrator: Integrator,
+    wall_s: f64,
+) -> Value {
+    let mut map = motion_fields(&summary.motion, &summary.orientation);
+    if !summary.converged {
+        map.insert("state".into(), Value::Null);
+    }
+    let terminal = summary.terminal.as_ref();
+    let stable: Vec<Value> = terminal.map_or(Vec::new(), |t| t.stable().map(state_json).collect());
+    let steady: Vec<Value> =
+        terminal.map_or(Vec::new(), |t| t.states.iter().map(state_json).collect());
+    let last = summary.samples.last().map(|s| {
+        let q = s.orientation.quaternion();
+        [q.w, q.i, q.j, q.k]
+    });
+    for (key, value) in [
+        ("n", json!(config.len())),
+        ("model", json!(model.name())),
+        ("integrator", json!(integrator.name())),
+        ("converged", json!(summary.converged)),
+        ("reason", json!(summary.reason)),
+        ("stable_states", json!(stable)),
+        ("steady_states", json!(steady)),
+        (
+            "every_orientation_steady",
+            json!(terminal.map(|t| t.every_orientation_steady)),
+        ),
+        (
+            "unresolved_basin_fraction",
+            json!(terminal.map(|t| t.unresolved_fraction)),
+        ),
+        ("seeds", json!(terminal.map(|t| t.seeds))),
+        ("window", json!(summary.window)),
+        (
+            "fixed_point_deviation",
+            json!(summary.fixed_point_deviation),
+        ),
+        ("final_orientation", json!(last)),
+        ("t_stationary", json!(summary.t_stationary)),
+        ("steps", json!(summary.steps)),
+        ("wall_s", json!(wall_s)),
+    ] {
+        map.insert(key.into(), value);
+    }
+    Value::Object(map)
 }
 
 fn trimer_scene(args: &CollideArgs) -> Result<TrimerScene, CliError> {

@@ -122,22 +122,34 @@ pub struct SettleArgs {
     /// Time step in a/u0.
     #[arg(long, default_value_t = 0.1)]
     pub dt: f64,
-    /// Largest simulated time in a/u0.
-    #[arg(long, default_value_t = 1000.0)]
-    pub t_end: f64,
+    /// Largest simulated time in a/u0 [default: 1000, or 100 of the body's slowest time
+    /// scales if longer].
+    #[arg(long)]
+    pub t_end: Option<f64>,
     /// Integrator: euler, rk4, ab2, ab4, bs32.
     #[arg(long, default_value = "rk4")]
     pub integrator: String,
     /// Local error tolerance of bs32 (sphere displacement per step, units of a).
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
+    /// Stop rule: largest relative change of the body-frame velocity and angular velocity
+    /// (times the body radius) over the window.
+    #[arg(long, default_value_t = 1e-8)]
+    pub stationary_tolerance: f64,
+    /// Seeded starts on the sphere of orientations for the basins of the stable states.
+    #[arg(long, default_value_t = 256)]
+    pub seeds: usize,
+    /// Only the terminal states from the mobility (no time stepping; free space).
+    #[arg(long)]
+    pub fixed_point_only: bool,
     /// Direction of gravity `x,y,z` (unit force per sphere along it).
     #[arg(long, default_value = "0,-1,0", allow_hyphen_values = true)]
     pub gravity: String,
     /// Model: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter.
     #[arg(long, default_value = "sd-fts")]
     pub model: String,
-    /// Stationarity window in simulated time (a/u0) instead of the thesis' 200 steps.
+    /// Stop window in simulated time (a/u0) [default: 5 of the body's slowest time scales
+    /// from the linearised orientation dynamics; 50 where there is none].
     #[arg(long)]
     pub window_time: Option<f64>,
     /// The fluid's boundary (a periodic cell: the body is stepped with the full periodic

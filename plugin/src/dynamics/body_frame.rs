@@ -27,6 +27,12 @@ impl BodyFrameMobility {
         Ok(Self { mobility })
     }
 
+    /// The body-frame mobility `M_b` about the centroid: rows and columns
+    /// `U_x, U_y, U_z, W_x, W_y, W_z` against `F_x, ..., T_z`.
+    pub fn matrix(&self) -> &Matrix6<f64> {
+        &self.mobility
+    }
+
     /// World-frame velocity `V` and angular velocity `W` of the body in orientation `q`
     /// (body frame to world) under the world-frame external force and torque (torque about
     /// the centroid): `xi = G M_b G^T f`.

@@ -36,6 +36,7 @@ mod report;
 mod scene;
 mod settling;
 mod steppers;
+mod terminal;
 mod trimers;
 mod velocities;
 
@@ -46,6 +47,13 @@ pub use lie::{Pose, Twist};
 pub use options::{AdvanceOptions, OnContact, DEFAULT_CONTACT_DISTANCE};
 pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
-pub use settling::{settle, SettleError, SettleOptions, SettleSample, SettleSummary};
+pub use settling::{
+    settle, SettleError, SettleOptions, SettleSample, SettleSummary, AGREEMENT, DEFAULT_T_END,
+    FALLBACK_WINDOW, MIN_WINDOW_STEPS, RELAXATION_WINDOWS, T_END_TIME_SCALES,
+};
+pub use terminal::{
+    reached_from, terminal_states, Motion, Stability, SteadyMotion, TerminalError, TerminalOptions,
+    TerminalState, TerminalStates, CAPTURE_RADIUS, ISOTROPIC_COUPLING, TRANSLATING_BELOW,
+};
 pub use trimers::{inclination_deg, linear_trimer, TrimerScene};
 pub use velocities::body_velocities;

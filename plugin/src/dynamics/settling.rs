@@ -1,8 +1,25 @@
 //! Settling of one rigid aggregate under gravity (thesis 8.1): a unit force per sphere
-//! along gravity, no torque about the centroid, time stepping by [`super::advance`] (rung 1
-//! for one body, any integrator), and the thesis' stationarity test: the velocity varies by
-//! less than 1% over the last 200 steps, or, with a window in simulated time (the
-//! criterion for adaptive steps), over the last `window_time`.
+//! along gravity, no torque about the centroid.
+//!
+//! In free space the terminal states come from the body's own mobility
+//! ([`super::terminal`]: every steady state, its stability and basin), and the body is
+//! also stepped in time by [`super::advance`] (rung 1, any integrator) from its input
+//! orientation, as the cross-check that decides which stable state this start reaches.
+//!
+//! # Stop rule
+//! The trajectory is stationary when, over the last window `T_w` of simulated time, the
+//! body-frame velocity and angular velocity (a helix is steady in the body frame) vary by
+//! at most `tolerance |V_b|` (the angular velocity times the body radius `l`). The window is
+//! [`RELAXATION_WINDOWS`] times the body's slowest time scale from the linearisation
+//! ([`TerminalStates::slowest_time_scale`]): near a steady state the deviation decays (or
+//! grows) as `exp(-t/tau)`, so over `5 tau` it changes by more than 99% of itself, and a
+//! stop certifies a distance of about `tolerance` from the steady state whatever the step.
+//! A window shorter than [`MIN_WINDOW_STEPS`] steps is widened to them (a step that does
+//! not resolve the relaxation). The run has converged when the trajectory is stationary
+//! next to a stable steady state, within [`AGREEMENT`] tolerances of it; the reported
+//! values are then that state's, in closed form. In a periodic cell (no rung 1: the lattice
+//! breaks rotation invariance) the window is `window_time` or [`FALLBACK_WINDOW`] and the
+//! values are the trajectory's end.
 
 use super::advance::advance_observed;
 use super::integrators::Integrator;
@@ -10,50 +27,79 @@ use super::lie::Twist;
 use super::options::AdvanceOptions;
 use super::report::DynamicsError;
 use super::scene::Scene;
-use super::velocities::body_velocities;
+use super::terminal::{
+    reached_from, terminal_states, Stability, SteadyMotion, TerminalError, TerminalOptions,
+    TerminalState, TerminalStates,
+};
+use super::velocities::{body_velocities, prepare};
 use crate::geometry::Configuration;
 use crate::stokesian::{SdError, SdOptions};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::ops::ControlFlow;
+
+/// The stop window in units of the body's slowest time scale.
+pub const RELAXATION_WINDOWS: f64 = 5.0;
+
+/// The shortest window, in steps.
+pub const MIN_WINDOW_STEPS: f64 = 10.0;
+
+/// The window (`a/u0`) where the linearisation gives no time scale (a periodic cell, a
+/// body for which every orientation is steady) and `window_time` is not set.
+pub const FALLBACK_WINDOW: f64 = 50.0;
+
+/// Default `t_end`: the larger of this (`a/u0`) and [`T_END_TIME_SCALES`] slowest time
+/// scales.
+pub const DEFAULT_T_END: f64 = 1000.0;
+
+/// See [`DEFAULT_T_END`].
+pub const T_END_TIME_SCALES: f64 = 100.0;
+
+/// A stationary trajectory has converged onto a steady state when its end differs from
+/// the state's body-frame velocities by at most this many `tolerance |V_b|`.
+pub const AGREEMENT: f64 = 10.0;
 
 /// What a settling run needs besides the geometry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SettleOptions {
     /// Time step in `a/u0` (`u0`: settling speed of one sphere).
     pub dt: f64,
-    /// Largest simulated time in `a/u0`.
-    pub t_end: f64,
+    /// Largest simulated time in `a/u0` (`None`: [`DEFAULT_T_END`]).
+    pub t_end: Option<f64>,
     /// The integrator.
     pub integrator: Integrator,
     /// Direction of gravity (normalised; default `-y`).
     pub gravity: Vector3<f64>,
-    /// Steps over which the velocity must be steady (thesis: 200).
-    pub window: usize,
-    /// If set, the window is this simulated time (`a/u0`) instead of a step count: the
-    /// thesis' 200-step window shrinks with the time step, and a slowly turning aggregate
-    /// can pass it long before it stops turning.
+    /// The stop window in simulated time (`a/u0`); `None`: [`RELAXATION_WINDOWS`] slowest
+    /// time scales of the body (see the module doc).
     pub window_time: Option<f64>,
-    /// Largest relative deviation of the velocity over the window (thesis: 1%).
+    /// Largest relative change of the body-frame velocities over the window (default
+    /// 1e-8).
     pub tolerance: f64,
     /// The hydrodynamic model.
     pub sd: SdOptions,
     /// For the adaptive `bs32`: the largest local error of a step (sphere displacement,
     /// units of `a`).
     pub step_tolerance: f64,
+    /// Step the body in time (default); `false`: the terminal states only, the start's
+    /// state from the orientation dynamics (free space only).
+    pub integrate: bool,
+    /// Seeded starts for the basins.
+    pub seeds: usize,
 }
 
 impl Default for SettleOptions {
     fn default() -> Self {
         Self {
             dt: 0.1,
-            t_end: 1000.0,
+            t_end: None,
             integrator: Integrator::Rk4,
             gravity: -Vector3::y(),
-            window: 200,
             window_time: None,
-            tolerance: 0.01,
+            tolerance: 1e-8,
             sd: SdOptions::default(),
             step_tolerance: 1e-6,
+            integrate: true,
+            seeds: TerminalOptions::default().seeds,
         }
     }
 }
@@ -73,21 +119,48 @@ pub struct SettleSample {
     pub angular_velocity: Vector3<f64>,
 }
 
+impl SettleSample {
+    /// Velocity and angular velocity in the body frame.
+    fn body_frame(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let to_body = self.orientation.inverse();
+        (to_body * self.velocity, to_body * self.angular_velocity)
+    }
+}
+
 /// The outcome of a settling run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SettleSummary {
-    /// Velocity at the end, `u0`.
-    pub terminal_velocity: Vector3<f64>,
-    /// Its magnitude.
-    pub terminal_speed: f64,
-    /// Rotation from the input frame to the final one.
+    /// A stable terminal state was confirmed (see the module doc).
+    pub converged: bool,
+    /// Why not, when not converged.
+    pub reason: Option<String>,
+    /// The terminal motion: the reached state's when converged, else the trajectory's end.
+    pub motion: SteadyMotion,
+    /// Rotation from the input frame to the settled one (for a state of the analysis: the
+    /// smallest such rotation, see [`TerminalState::orientation`]).
     pub orientation: UnitQuaternion<f64>,
-    /// When the stationarity test was first met (`None`: not within `t_end`).
+    /// Every steady state (free space).
+    pub terminal: Option<TerminalStates>,
+    /// The state of `terminal` this start reached.
+    pub reached: Option<usize>,
+    /// The stop window used, `a/u0` (when integrating).
+    pub window: Option<f64>,
+    /// Largest relative difference between the trajectory's end and the reached state
+    /// (body-frame velocity, angular velocity times the body radius, over `|V_b|`).
+    pub fixed_point_deviation: Option<f64>,
+    /// When the stop rule was met (`None`: not within `t_end`, or not integrated).
     pub t_stationary: Option<f64>,
     /// Steps taken.
     pub steps: usize,
-    /// Every step, from `t = 0`.
+    /// Every step, from `t = 0` (empty when not integrated).
     pub samples: Vec<SettleSample>,
+}
+
+impl SettleSummary {
+    /// The reached steady state.
+    pub fn state(&self) -> Option<&TerminalState> {
+        Some(&self.terminal.as_ref()?.states[self.reached?])
+    }
 }
 
 /// Why a settling run failed.
@@ -105,6 +178,44 @@ pub enum SettleError {
     /// The time integration failed (e.g. non-finite velocities: reduce the step).
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),
+    /// The terminal states could not be found.
+    #[error(transparent)]
+    Terminal(#[from] TerminalError),
+}
+
+fn check_options(o: &SettleOptions) -> Result<Vector3<f64>, SettleError> {
+    let bad = |what: String| Err(SettleError::Options(what));
+    if !(o.dt.is_finite() && o.dt > 0.0) {
+        return bad(format!("dt must be finite and > 0, got {}", o.dt));
+    }
+    if let Some(t_end) = o.t_end.filter(|t| !(t.is_finite() && *t >= o.dt)) {
+        return bad(format!(
+            "need dt <= t_end, both finite (dt = {}, t_end = {t_end})",
+            o.dt
+        ));
+    }
+    if let Some(w) = o.window_time.filter(|w| !(w.is_finite() && *w > 0.0)) {
+        return bad(format!("window time must be finite and > 0, got {w}"));
+    }
+    if !(o.tolerance.is_finite() && o.tolerance > 0.0) {
+        return bad(format!(
+            "tolerance must be finite and > 0, got {}",
+            o.tolerance
+        ));
+    }
+    if o.seeds == 0 {
+        return bad("seeds must be at least 1".into());
+    }
+    let g = o
+        .gravity
+        .try_normalize(0.0)
+        .filter(|g| g.iter().all(|c| c.is_finite()));
+    g.ok_or_else(|| {
+        SettleError::Options(format!(
+            "gravity must be a finite non-zero vector, got [{}, {}, {}]",
+            o.gravity.x, o.gravity.y, o.gravity.z
+        ))
+    })
 }
 
 /// Settles the single rigid body of `config` (see the module doc).
@@ -113,37 +224,172 @@ pub fn settle(
     options: &SettleOptions,
 ) -> Result<SettleSummary, SettleError> {
     let o = options;
-    if !(o.dt.is_finite() && o.dt > 0.0 && o.t_end.is_finite() && o.t_end >= o.dt) {
-        return Err(SettleError::Options(format!(
-            "need 0 < dt <= t_end, both finite (dt = {}, t_end = {})",
-            o.dt, o.t_end
-        )));
-    }
-    let g = o
-        .gravity
-        .try_normalize(0.0)
-        .filter(|g| g.iter().all(|c| c.is_finite()));
-    let g =
-        g.ok_or_else(|| SettleError::Options("gravity must be a finite non-zero vector".into()))?;
-    let window = match o.window_time {
-        Some(time) if time.is_finite() && time > 0.0 => (time / o.dt).ceil() as usize,
-        Some(time) => {
-            return Err(SettleError::Options(format!(
-                "window time must be positive, got {time}"
-            )))
-        }
-        None => o.window,
-    };
-    if window == 0 || o.tolerance.is_nan() || o.tolerance <= 0.0 {
-        return Err(SettleError::Options(
-            "window and tolerance must be positive".into(),
-        ));
-    }
+    let g = check_options(o)?;
     if config.n_bodies() != 1 {
         return Err(SettleError::SeveralBodies(config.n_bodies()));
     }
     let mut scene = Scene::from_configuration(config)?;
     scene.force_per_sphere = g;
+    prepare(&mut scene, &o.sd)?;
+    let offsets = &scene.bodies[0].offsets;
+    let size = 1.0 + offsets.iter().map(|d| d.norm()).fold(0.0, f64::max);
+    let force = g * offsets.len() as f64;
+    let terminal = match &scene.rung1 {
+        Some(cache) => Some(terminal_states(
+            &cache.mobility,
+            &force,
+            size,
+            &TerminalOptions { seeds: o.seeds },
+        )?),
+        None => None,
+    };
+    let time_scale = terminal
+        .as_ref()
+        .and_then(TerminalStates::slowest_time_scale);
+    let t_end = o.t_end.unwrap_or_else(|| {
+        time_scale.map_or(DEFAULT_T_END, |t| {
+            (T_END_TIME_SCALES * t).max(DEFAULT_T_END)
+        })
+    });
+    if !o.integrate {
+        let (Some(analysis), Some(cache)) = (terminal, &scene.rung1) else {
+            return Err(SettleError::Options(
+                "the terminal states without time stepping need one body in free space".into(),
+            ));
+        };
+        let reached = reached_from(&cache.mobility, &force, &analysis, &g);
+        return Ok(from_state(
+            analysis,
+            reached,
+            None,
+            None,
+            None,
+            0,
+            Vec::new(),
+            || {
+                "the start reaches no stable state of the orientation dynamics within its horizon"
+                    .into()
+            },
+        ));
+    }
+    let window = o
+        .window_time
+        .unwrap_or(time_scale.map_or(FALLBACK_WINDOW, |t| RELAXATION_WINDOWS * t))
+        .max(MIN_WINDOW_STEPS * o.dt);
+    let (samples, t_stationary) = integrate(&mut scene, o, t_end, window, size)?;
+    let last = *samples.last().expect("at least the initial sample");
+    let steps = samples.len() - 1;
+    let (v_b, w_b) = last.body_frame();
+    let n_end = last.orientation.inverse() * g;
+    if let Some(analysis) = terminal {
+        let nearest = analysis
+            .nearest(&n_end)
+            .map(|s| analysis.states.iter().position(|x| std::ptr::eq(x, s)))
+            .expect("at least one state")
+            .expect("found in the list");
+        let state = &analysis.states[nearest];
+        let deviation = (v_b - state.velocity_body)
+            .norm()
+            .max((w_b - state.angular_velocity_body).norm() * size)
+            / state.velocity_body.norm();
+        let stable = analysis.every_orientation_steady || state.stability == Stability::Stable;
+        let reason = match (t_stationary, stable) {
+            (None, _) => Some(format!(
+                "not stationary within t_end = {t_end} a/u0 (window {window:.4} a/u0, tolerance {:e})",
+                o.tolerance
+            )),
+            (Some(_), false) => Some(format!(
+                "stationary next to a {} steady state, not a stable one",
+                state.stability.name()
+            )),
+            (Some(_), true) if deviation > AGREEMENT * o.tolerance => Some(format!(
+                "stationary, but {deviation:e} from the nearest stable steady state"
+            )),
+            _ => None,
+        };
+        return Ok(match reason {
+            None => from_state(
+                analysis,
+                Some(nearest),
+                Some(window),
+                Some(deviation),
+                t_stationary,
+                steps,
+                samples,
+                String::new,
+            ),
+            Some(reason) => SettleSummary {
+                converged: false,
+                reason: Some(reason),
+                motion: SteadyMotion::new(&last.orientation, &v_b, &w_b, &g, size),
+                orientation: last.orientation,
+                terminal: Some(analysis),
+                reached: None,
+                window: Some(window),
+                fixed_point_deviation: Some(deviation),
+                t_stationary,
+                steps,
+                samples,
+            },
+        });
+    }
+    Ok(SettleSummary {
+        converged: t_stationary.is_some(),
+        reason: t_stationary
+            .is_none()
+            .then(|| format!("not stationary within t_end = {t_end} a/u0 (window {window} a/u0)")),
+        motion: SteadyMotion::new(&last.orientation, &v_b, &w_b, &g, size),
+        orientation: last.orientation,
+        terminal: None,
+        reached: None,
+        window: Some(window),
+        fixed_point_deviation: None,
+        t_stationary,
+        steps,
+        samples,
+    })
+}
+
+/// The summary of a run that reached the state `reached` of `analysis` (`None`: not
+/// converged, for `why`).
+#[allow(clippy::too_many_arguments)]
+fn from_state(
+    analysis: TerminalStates,
+    reached: Option<usize>,
+    window: Option<f64>,
+    deviation: Option<f64>,
+    t_stationary: Option<f64>,
+    steps: usize,
+    samples: Vec<SettleSample>,
+    why: impl FnOnce() -> String,
+) -> SettleSummary {
+    let state = reached.map(|k| analysis.states[k].clone());
+    let fallback = analysis.states[0].clone();
+    let shown = state.as_ref().unwrap_or(&fallback);
+    SettleSummary {
+        converged: state.is_some(),
+        reason: state.is_none().then(why),
+        motion: shown.motion,
+        orientation: shown.orientation,
+        terminal: Some(analysis),
+        reached,
+        window,
+        fixed_point_deviation: deviation,
+        t_stationary,
+        steps,
+        samples,
+    }
+}
+
+/// Steps `scene` until the stop rule (module doc) holds or `t_end`; the samples and the
+/// stop time.
+fn integrate(
+    scene: &mut Scene,
+    o: &SettleOptions,
+    t_end: f64,
+    window: f64,
+    size: f64,
+) -> Result<(Vec<SettleSample>, Option<f64>), SettleError> {
     let sample = |scene: &Scene, twist: &Twist| SettleSample {
         t: scene.time,
         position: scene.bodies[0].centre,
@@ -151,10 +397,9 @@ pub fn settle(
         velocity: twist.v,
         angular_velocity: twist.w,
     };
-    let first = body_velocities(&mut scene, &o.sd)?[0];
-    let mut samples = vec![sample(&scene, &first)];
+    let first = body_velocities(scene, &o.sd)?[0];
+    let mut samples = vec![sample(scene, &first)];
     let mut t_stationary = None;
-    let steps = (o.t_end / o.dt).round();
     let advance_options = AdvanceOptions {
         integrator: o.integrator,
         dt: o.dt,
@@ -164,103 +409,201 @@ pub fn settle(
     };
     let stationary = |samples: &[SettleSample]| -> bool {
         let now = samples.last().expect("at least one sample");
-        let recent = match o.window_time {
-            Some(time) => {
-                let from = now.t - time * (1.0 + 1e-9);
-                if from < 0.0 {
-                    return false;
-                }
-                &samples[samples.partition_point(|s| s.t < from)..]
-            }
-            None if samples.len() > window => &samples[samples.len() - window - 1..],
-            None => return false,
-        };
-        let deviation = recent
+        let from = now.t - window * (1.0 + 1e-9);
+        if from < 0.0 {
+            return false;
+        }
+        let (v_now, w_now) = now.body_frame();
+        let bound = o.tolerance * v_now.norm();
+        samples[samples.partition_point(|s| s.t < from)..]
             .iter()
-            .map(|s| (s.velocity - now.velocity).norm())
-            .fold(0.0, f64::max);
-        deviation <= o.tolerance * now.velocity.norm()
+            .all(|s| {
+                let (v, w) = s.body_frame();
+                (v - v_now).norm() <= bound && (w - w_now).norm() * size <= bound
+            })
     };
-    advance_observed(
-        &mut scene,
-        steps * o.dt,
-        &advance_options,
-        |scene, twists| {
-            samples.push(sample(scene, &twists[0]));
-            if stationary(&samples) {
-                t_stationary = Some(scene.time);
-                return ControlFlow::Break(());
-            }
-            ControlFlow::Continue(())
-        },
-    )?;
-    let last = *samples.last().expect("at least the initial sample");
-    Ok(SettleSummary {
-        terminal_velocity: last.velocity,
-        terminal_speed: last.velocity.norm(),
-        orientation: last.orientation,
-        t_stationary,
-        steps: samples.len() - 1,
-        samples,
-    })
+    let steps = (t_end / o.dt).round();
+    advance_observed(scene, steps * o.dt, &advance_options, |scene, twists| {
+        samples.push(sample(scene, &twists[0]));
+        if stationary(&samples) {
+            t_stationary = Some(scene.time);
+            return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    })?;
+    Ok((samples, t_stationary))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::{dlca, DlcaOptions};
+    use crate::dynamics::Motion;
+    use crate::random::Rng;
 
     fn options() -> SettleOptions {
         SettleOptions {
             dt: 0.2,
-            t_end: 2000.0,
             ..SettleOptions::default()
         }
     }
 
+    fn rotated(body: &[Vector3<f64>], q: &UnitQuaternion<f64>) -> Configuration {
+        Configuration::single_body(body.iter().map(|p| q * p).collect()).unwrap()
+    }
+
+    /// A seeded random rotation (axis uniform on the sphere, angle uniform in [0, 2 pi)).
+    fn random_rotation(rng: &mut Rng) -> UnitQuaternion<f64> {
+        let axis = nalgebra::Unit::new_normalize(rng.unit_vector());
+        UnitQuaternion::from_axis_angle(&axis, 2.0 * std::f64::consts::PI * rng.uniform())
+    }
+
+    /// Touching spheres on a right-handed helix about z (radius 1.5 a, 1.2 rad a sphere):
+    /// a body chiral by construction.
+    fn sphere_helix(n: usize) -> Vec<Vector3<f64>> {
+        let (r, phi) = (1.5, 1.2f64);
+        let chord = 2.0 * r * (phi / 2.0).sin();
+        let rise = (4.0 - chord * chord).sqrt();
+        (0..n)
+            .map(|k| {
+                let t = phi * k as f64;
+                Vector3::new(r * t.cos(), r * t.sin(), rise * k as f64)
+            })
+            .collect()
+    }
+
     #[test]
-    fn same_terminal_speed_from_different_initial_orientations() {
-        // Thesis Fig. 8.1: an aggregate released in three orientations settles at one speed.
-        // Tolerance 1%: the stationarity test itself allows 1% of velocity drift.
-        let body = dlca(16, 3, &DlcaOptions::default()).unwrap();
-        let mut speeds = Vec::new();
-        for (axis, angle) in [
-            (Vector3::x(), 0.0),
-            (Vector3::z(), 1.2),
-            (Vector3::new(1.0, 1.0, 0.0), 2.5),
-        ] {
-            let q = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
-            let rotated: Vec<_> = body.iter().map(|p| q * p).collect();
-            let summary =
-                settle(&Configuration::single_body(rotated).unwrap(), &options()).unwrap();
-            assert!(summary.t_stationary.is_some(), "stationary within t_end");
-            let last = summary.samples.last().unwrap();
-            assert!(
-                last.angular_velocity.norm() * 10.0 < 0.01 * last.velocity.norm(),
-                "no longer turning"
-            );
-            assert!((summary.orientation.into_inner().norm() - 1.0).abs() < 1e-12);
-            speeds.push(summary.terminal_speed);
+    fn the_l_trimer_settles_to_one_velocity_whatever_the_step() {
+        // The measurement: with the thesis' 200-step window AB4 at dt 0.05 and
+        // 0.005 stopped at different velocities (1.7955 and 1.8255). Now both are
+        // converged onto the same steady state; the stop certifies 1e-8 of it, so the two
+        // trajectories' ends agree to 1e-6 (asserted) and the reported values, the state's
+        // own, agree to rounding.
+        let l = vec![
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(2.0, 2.0, 0.0),
+        ];
+        let config = rotated(&l, &UnitQuaternion::from_euler_angles(0.3, 0.2, 0.1));
+        let run = |dt: f64| {
+            let o = SettleOptions {
+                dt,
+                integrator: Integrator::Ab4,
+                ..SettleOptions::default()
+            };
+            settle(&config, &o).unwrap()
+        };
+        let (coarse, fine) = (run(0.05), run(0.005));
+        for s in [&coarse, &fine] {
+            assert!(s.converged, "{:?}", s.reason);
+            assert_eq!(s.motion.motion, Motion::Translating);
+            assert!(s.fixed_point_deviation.unwrap() <= AGREEMENT * 1e-8);
         }
-        for s in &speeds {
-            assert!((s / speeds[0] - 1.0).abs() < 0.01, "{speeds:?}");
+        let dv = (coarse.motion.terminal_velocity - fine.motion.terminal_velocity).norm();
+        assert!(dv < 1e-6 * fine.motion.terminal_speed, "{dv:e}");
+        let end = |s: &SettleSummary| s.samples.last().unwrap().velocity;
+        let d_end = (end(&coarse) - end(&fine)).norm();
+        // The world velocities at the ends differ by the heading too (a translating state
+        // keeps the heading its path gave it; the paths agree to the integrator's error).
+        assert!(d_end < 1e-6 * fine.motion.terminal_speed, "{d_end:e}");
+    }
+
+    #[test]
+    fn aggregate32_reaches_one_state_from_three_random_starts() {
+        // examples/aggregate32.xyz from three seeded random orientations: the same steady
+        // state (speed and kind, to 1e-6: the analyses differ only by the frame covariance
+        // of the resistance, ~1e-10), and each long integration ends on it (1e-6: the stop
+        // rule certifies 1e-8 times AGREEMENT).
+        let xyz = crate::geometry::parse_xyz(include_str!(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../examples/aggregate32.xyz"
+        )))
+        .unwrap();
+        let mut rng = Rng::new(12);
+        let mut found = Vec::new();
+        for _ in 0..3 {
+            let q = random_rotation(&mut rng);
+            let s = settle(&rotated(&xyz.positions, &q), &options()).unwrap();
+            assert!(s.converged, "{:?}", s.reason);
+            assert!(s.fixed_point_deviation.unwrap() < 1e-6);
+            let end = s.samples.last().unwrap();
+            let along = end.velocity.dot(&-Vector3::y());
+            let state = s.state().unwrap();
+            // The integrated end's velocity along gravity equals the state's drift.
+            let drift = state.velocity_body.dot(&state.gravity_body);
+            assert!((along - drift).abs() < 1e-6 * drift, "{along} vs {drift}");
+            found.push((
+                s.motion.motion,
+                s.motion.terminal_speed,
+                s.motion.rotation_rate,
+            ));
+        }
+        for f in &found {
+            assert_eq!(f.0, found[0].0, "{found:?}");
+            assert!((f.1 / found[0].1 - 1.0).abs() < 1e-6, "{found:?}");
+            assert!((f.2 - found[0].2).abs() < 1e-6 * found[0].1, "{found:?}");
         }
     }
 
     #[test]
+    fn a_helix_of_spheres_settles_on_a_helix_at_the_fixed_points_rate() {
+        // A body chiral by construction turns steadily about gravity; the rotation rate
+        // of the closed form equals that of the integrated trajectory's end to 1e-6
+        // (relative; the stop certifies 1e-8 of the body-frame velocities).
+        let body = sphere_helix(6);
+        let s = settle(&Configuration::single_body(body).unwrap(), &options()).unwrap();
+        assert!(s.converged, "{:?}", s.reason);
+        assert_eq!(s.motion.motion, Motion::Helical);
+        let end = s.samples.last().unwrap();
+        let integrated = end.angular_velocity.norm();
+        assert!(
+            (integrated / s.motion.rotation_rate - 1.0).abs() < 1e-6,
+            "{integrated} vs {}",
+            s.motion.rotation_rate
+        );
+        // W parallel to gravity at the end of the trajectory (a screw about the vertical).
+        assert!(end.angular_velocity.cross(&Vector3::y()).norm() < 1e-6 * integrated);
+        assert!(s.motion.helix_radius > 0.0 && s.motion.helix_pitch.unwrap() > 0.0);
+    }
+
+    #[test]
     fn a_doublet_settles_broadside_at_the_exact_speed() {
-        // No coupling of rotation and translation for a doublet: it falls at
-        // V = 2 / (2 (Y^A_11 + Y^A_12)) without turning (exact two-sphere theory).
+        // No coupling of rotation and translation for a doublet (C = 0: every orientation
+        // is steady): broadside it falls at V = 2 / (2 (Y^A_11 + Y^A_12)) without turning
+        // (exact two-sphere theory at the contact gap floor 1e-6 of the engine).
         let doublet = vec![Vector3::new(-1.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0)];
         let summary = settle(&Configuration::single_body(doublet).unwrap(), &options()).unwrap();
         let s = crate::lubrication::resistance_scalars(2.0 + 1e-6);
         let want = 1.0 / (s.ya11 + s.ya12);
+        assert!(summary.converged, "{:?}", summary.reason);
+        assert_eq!(summary.motion.motion, Motion::Translating);
+        assert!(summary.terminal.as_ref().unwrap().every_orientation_steady);
         assert!(
-            (summary.terminal_speed / want - 1.0).abs() < 1e-6,
+            (summary.motion.terminal_speed / want - 1.0).abs() < 1e-6,
             "{} vs {want}",
-            summary.terminal_speed
+            summary.motion.terminal_speed
         );
         assert!(summary.orientation.angle() < 1e-9);
+    }
+
+    #[test]
+    fn a_straight_chain_translates_without_turning() {
+        // Five touching spheres on a line, tilted: C = 0 by the chain's mirror planes, so
+        // every orientation is steady and the chain translates (obliquely) as released.
+        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.6);
+        let chain: Vec<_> = (0..5)
+            .map(|k| Vector3::new(2.0 * k as f64, 0.0, 0.0))
+            .collect();
+        let s = settle(&rotated(&chain, &q), &options()).unwrap();
+        assert!(s.converged, "{:?}", s.reason);
+        assert_eq!(s.motion.motion, Motion::Translating);
+        assert!(s.orientation.angle() < 1e-9);
+        let end = s.samples.last().unwrap();
+        assert!(
+            end.angular_velocity.norm() < 1e-9,
+            "{}",
+            end.angular_velocity.norm()
+        );
+        assert!((end.velocity - s.motion.terminal_velocity).norm() < 1e-9);
     }
 
     #[test]
@@ -290,7 +633,11 @@ mod tests {
             ];
             Configuration::single_body(offsets.iter().map(|d| centre + d).collect()).unwrap()
         };
-        let settle_options = SettleOptions { sd, ..options() };
+        let settle_options = SettleOptions {
+            sd,
+            window_time: Some(10.0),
+            ..options()
+        };
         let inside = settle(&doublet(Vector3::new(6.0, 6.0, 6.0)), &settle_options).unwrap();
         let across = settle(&doublet(Vector3::new(12.5, 0.5, 6.0)), &settle_options).unwrap();
         let system =
@@ -301,10 +648,11 @@ mod tests {
             .fixed;
         let want = 2.0 / drag;
         for summary in [&inside, &across] {
+            assert!(summary.converged && summary.terminal.is_none());
             assert!(
-                (summary.terminal_speed / want - 1.0).abs() < 1e-6,
+                (summary.motion.terminal_speed / want - 1.0).abs() < 1e-6,
                 "{} vs {want}",
-                summary.terminal_speed
+                summary.motion.terminal_speed
             );
             assert!(
                 summary.orientation.angle() < 1e-9,
@@ -315,32 +663,47 @@ mod tests {
     }
 
     #[test]
-    fn a_time_window_makes_stationarity_independent_of_the_step() {
-        // With the thesis' 200-step window the detected state depends on dt; with a window
-        // of fixed simulated time the terminal speeds at dt and dt/2 agree to 0.5% (the
-        // 1% test tolerance bounds the residual drift).
-        let body = dlca(32, 9, &DlcaOptions::default()).unwrap();
-        let config = Configuration::single_body(body).unwrap();
-        let speed = |dt: f64| {
-            let o = SettleOptions {
-                dt,
-                window_time: Some(40.0),
-                ..options()
-            };
-            settle(&config, &o).unwrap().terminal_speed
+    fn a_run_too_short_to_settle_says_so() {
+        // t_end of one step: the stop rule cannot hold, so the run is not converged and
+        // names the reason, whatever the closed form knows.
+        let body = sphere_helix(5);
+        let o = SettleOptions {
+            t_end: Some(0.2),
+            ..options()
         };
-        let (a, b) = (speed(0.2), speed(0.1));
-        assert!((a / b - 1.0).abs() < 5e-3, "{a} vs {b}");
+        let s = settle(&Configuration::single_body(body).unwrap(), &o).unwrap();
+        assert!(!s.converged);
+        assert!(s.reason.unwrap().contains("not stationary"));
+        assert_eq!(s.t_stationary, None);
     }
 
     #[test]
     fn bad_options_and_several_bodies_are_errors() {
         let one = Configuration::single_body(vec![Vector3::zeros()]).unwrap();
-        let bad = SettleOptions {
-            dt: -1.0,
-            ..options()
-        };
-        assert!(matches!(settle(&one, &bad), Err(SettleError::Options(_))));
+        for bad in [
+            SettleOptions {
+                dt: -1.0,
+                ..options()
+            },
+            SettleOptions {
+                gravity: Vector3::zeros(),
+                ..options()
+            },
+            SettleOptions {
+                gravity: Vector3::new(f64::NAN, -1.0, 0.0),
+                ..options()
+            },
+            SettleOptions {
+                tolerance: 0.0,
+                ..options()
+            },
+            SettleOptions {
+                window_time: Some(-1.0),
+                ..options()
+            },
+        ] {
+            assert!(matches!(settle(&one, &bad), Err(SettleError::Options(_))));
+        }
         let two = Configuration::new(vec![Vector3::zeros(), Vector3::new(5.0, 0.0, 0.0)], &[0, 1])
             .unwrap();
         assert_eq!(settle(&two, &options()), Err(SettleError::SeveralBodies(2)));

@@ -26,7 +26,7 @@ pub(crate) struct Rung1Cache {
     offsets: Vec<Vector3<f64>>,
     /// Centroid of the offsets (body frame).
     centroid: Vector3<f64>,
-    mobility: BodyFrameMobility,
+    pub(crate) mobility: BodyFrameMobility,
 }
 
 impl Rung1Cache {

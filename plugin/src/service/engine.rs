@@ -294,8 +294,14 @@ fn system(
     Ok(system)
 }
 
-/// Per body alone in free space: settle under the external force on its spheres (equal on
-/// every sphere, as gravity) and report the terminal velocity and settled orientation.
+/// Per body alone in free space: its terminal settling state under the external force on
+/// its spheres (equal on every sphere, as gravity), found from its own mobility and
+/// confirmed by time stepping from the request's pose ([`settle`]). Body entries carry the
+/// terminal velocity (for a helix: the mean over one turn), the angular velocity of the
+/// state and the settled orientation; sphere entries their velocities in that pose. The
+/// message names each body's state (helix radius and pitch, stable states and basins);
+/// `time_reached` is the largest stationary time when every body converged, else 0 with
+/// status Warning and the reason.
 fn characterise(
     scene: &Scene,
     config: &Configuration,
@@ -306,10 +312,14 @@ fn characterise(
 ) -> Result<(), ProtocolError> {
     let n_bodies = config.n_bodies();
     let centres = config.body_centres();
+    let a = scene.scales.radius;
     let mut xi = vec![0.0; 6 * n_bodies];
+    let mut mean = vec![Vector3::zeros(); n_bodies];
     let mut settled = scene.orientation.clone();
     let mut steps = 0u64;
     let mut time = 0.0f64;
+    let mut all_converged = true;
+    let mut notes = Vec::with_capacity(n_bodies);
     let mut spheres_of = vec![Vec::new(); n_bodies];
     for (s, &b) in scene.sphere_body.iter().enumerate() {
         spheres_of[b].push(s);
@@ -351,24 +361,41 @@ fn characterise(
             options.dt = scene.step.dt * strength;
         }
         if scene.step.duration > 0.0 {
-            options.t_end = scene.step.duration * strength;
+            options.t_end = Some(scene.step.duration * strength);
         }
-        let summary = settle(&body, &options).map_err(|e| {
-            ProtocolError::new(
-                ErrorCode::ModelFailure,
-                format!("body {}: {e}", scene.body_ids[b]),
-            )
-        })?;
-        let v = summary.terminal_velocity * strength;
-        xi[6 * b..6 * b + 3].copy_from_slice(v.as_slice());
+        let id = scene.body_ids[b];
+        let summary = settle(&body, &options)
+            .map_err(|e| ProtocolError::new(ErrorCode::ModelFailure, format!("body {id}: {e}")))?;
         let q0 = quaternion(&scene.orientation[b]);
         let q = summary.orientation * q0;
         settled[b] = [q.w, q.i, q.j, q.k];
+        let m = &summary.motion;
+        // The state's own velocities in the settled pose (engine units: a/s, rad/s).
+        let (v, w) = match (summary.state(), summary.samples.last()) {
+            (Some(s), _) => (
+                summary.orientation * s.velocity_body,
+                summary.orientation * s.angular_velocity_body,
+            ),
+            (None, Some(last)) => (last.velocity, last.angular_velocity),
+            (None, None) => (m.terminal_velocity, Vector3::zeros()),
+        };
+        xi[6 * b..6 * b + 3].copy_from_slice((v * strength).as_slice());
+        xi[6 * b + 3..6 * b + 6].copy_from_slice((w * strength).as_slice());
+        mean[b] = m.terminal_velocity * strength;
         steps += summary.steps as u64;
-        time = time.max(summary.samples.last().map_or(0.0, |s| s.t) / strength);
+        notes.push(body_note(id, &summary, strength, a));
+        match (summary.converged, summary.t_stationary) {
+            (true, Some(t)) => time = time.max(t / strength),
+            (true, None) => {}
+            (false, _) => all_converged = false,
+        }
     }
     header.steps = steps;
-    header.time_reached = time;
+    header.time_reached = if all_converged { time } else { 0.0 };
+    if !all_converged {
+        header.status = Status::Warning as u32;
+    }
+    header.set_message(&notes.join("; "));
     let solution = Solution {
         xi,
         force: Vec::new(),
@@ -377,7 +404,50 @@ fn characterise(
     let mut settled_scene = scene.clone();
     settled_scene.orientation = settled;
     write_entries(&settled_scene, config, entries, &solution, out);
+    let bodies = out.iter_mut().filter(|e| e.kind == EntryKind::Body as u32);
+    for (entry, v) in bodies.zip(&mean) {
+        entry.velocity = (v * a).into();
+    }
     Ok(())
+}
+
+/// One body's terminal state in SI for the response message.
+fn body_note(id: u64, summary: &crate::dynamics::SettleSummary, strength: f64, a: f64) -> String {
+    if !summary.converged {
+        return format!(
+            "body {id}: not converged ({})",
+            summary.reason.as_deref().unwrap_or("unknown")
+        );
+    }
+    let m = &summary.motion;
+    let mut note = format!(
+        "body {id}: {} at {:.6e} m/s",
+        m.motion.name(),
+        m.terminal_speed * strength * a
+    );
+    if let Some(pitch) = m.helix_pitch {
+        note.push_str(&format!(
+            ", {:.4e} rad/s, helix radius {:.4e} m, pitch {:.4e} m",
+            m.rotation_rate * strength,
+            m.helix_radius * a,
+            pitch * a
+        ));
+    }
+    if let Some(t) = summary.t_stationary {
+        note.push_str(&format!(", t_stationary {:.4e} s", t / strength));
+    }
+    if let Some(terminal) = &summary.terminal {
+        let basins: Vec<String> = terminal
+            .stable()
+            .map(|s| format!("{:.2}", s.basin_fraction))
+            .collect();
+        note.push_str(&format!(
+            ", {} stable (basins {})",
+            basins.len(),
+            basins.join(" ")
+        ));
+    }
+    note
 }
 
 /// A unit quaternion from `[w, x, y, z]` (already normalised by validation).

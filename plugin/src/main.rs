@@ -12,7 +12,7 @@ fn main() -> ExitCode {
         }
         Err(error) => {
             eprintln!("easd: error: {error}");
-            ExitCode::FAILURE
+            ExitCode::from(error.exit_code())
         }
     }
 }

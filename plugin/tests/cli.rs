@@ -230,6 +230,19 @@ fn settle_reports_the_contract_fields() {
     );
     assert_eq!(v["orientation"].as_array().unwrap().len(), 4);
     assert!(v["t_stationary"].as_f64().is_some());
+    assert_eq!(v["converged"], true, "{v}");
+    assert_eq!(v["state"], "translating");
+    assert_eq!(v["rotation_rate"], 0.0);
+    assert_eq!(v["helix_radius"], 0.0);
+    assert!(v["helix_pitch"].is_null());
+    let stable = v["stable_states"].as_array().unwrap();
+    assert_eq!(
+        stable.len(),
+        1,
+        "a doublet: every orientation steady, the start"
+    );
+    assert_eq!(stable[0]["basin_fraction"], 1.0);
+    assert_eq!(stable[0]["state"], "translating");
     let steps = v["steps"].as_u64().unwrap() as usize;
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
     assert_eq!(rows, steps + 2, "header plus one row per state");
@@ -243,6 +256,59 @@ fn settle_reports_the_contract_fields() {
         &easd(&["settle", file.to_str().unwrap(), "--integrator", "ab9"]),
         "unknown integrator",
     );
+}
+
+#[test]
+fn settle_finds_a_helix_and_refuses_bad_input_with_exit_status_2() {
+    // Six touching spheres on a right-handed helix (radius 1.5 a, 1.2 rad a sphere): a
+    // chiral body settles on a helix; the fixed-point-only answer is the integrated one's.
+    let (r, phi) = (1.5f64, 1.2f64);
+    let chord = 2.0 * r * (phi / 2.0).sin();
+    let rise = (4.0 - chord * chord).sqrt();
+    let mut text = String::from("6\nhelix\n");
+    for k in 0..6 {
+        let t = phi * k as f64;
+        text.push_str(&format!(
+            "S {} {} {}\n",
+            r * t.cos(),
+            r * t.sin(),
+            rise * k as f64
+        ));
+    }
+    let file = xyz_file("settle-helix.xyz", &text);
+    let path = file.to_str().unwrap();
+    let full = json(&easd(&["settle", path, "--json"]));
+    let fixed = json(&easd(&["settle", path, "--fixed-point-only", "--json"]));
+    for v in [&full, &fixed] {
+        assert_eq!(v["converged"], true, "{v}");
+        assert_eq!(v["state"], "helical", "{v}");
+        assert!(v["helix_radius"].as_f64().unwrap() > 0.0);
+        assert!(v["helix_pitch"].as_f64().unwrap() > 0.0);
+        let basins: f64 = v["stable_states"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["basin_fraction"].as_f64().unwrap())
+            .sum();
+        assert!(basins > 0.99, "{v}");
+    }
+    assert_eq!(full["rotation_rate"], fixed["rotation_rate"]);
+    assert!(fixed["t_stationary"].is_null() && fixed["steps"] == 0);
+    let empty = xyz_file("settle-empty.xyz", "0\nnothing\n");
+    for (args, needle) in [
+        (vec!["settle", path, "--gravity", "0,0,0"], "gravity"),
+        (vec!["settle", path, "--gravity", "nan,-1,0"], "gravity"),
+        (
+            vec!["settle", path, "--stationary-tolerance", "0"],
+            "tolerance",
+        ),
+        (vec!["settle", path, "--window-time", "-1"], "window"),
+        (vec!["settle", empty.to_str().unwrap()], ""),
+    ] {
+        let out = easd(&args);
+        assert_one_line_error(&out, needle);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+    }
 }
 
 #[test]

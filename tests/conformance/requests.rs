@@ -180,6 +180,56 @@ fn validate_echoes_the_scene_and_characterise_settles_one_sphere_at_stokes_speed
     );
 }
 
+/// Six touching spheres on a right-handed helix about z (radius 1.5 a, 1.2 rad a
+/// sphere), force `f` per sphere along -y: a body chiral by construction.
+fn sphere_helix(f: f64) -> Vec<WireEntry> {
+    let (r, phi) = (1.5f64, 1.2f64);
+    let chord = 2.0 * r * (phi / 2.0).sin();
+    let rise = (4.0 - chord * chord).sqrt();
+    let mut entries: Vec<WireEntry> = (0..6)
+        .map(|k| {
+            let t = phi * k as f64;
+            let x = [r * t.cos(), r * t.sin(), rise * k as f64];
+            sphere(k, 4, x, [0.0, -f, 0.0])
+        })
+        .collect();
+    entries.push(body(4));
+    entries
+}
+
+#[test]
+fn characterise_finds_a_chiral_bodys_helix_and_warns_when_not_settled() {
+    // Settled: status OK, the body turns about gravity (angular velocity along y), the
+    // velocity is the mean over a turn (along gravity), the message names the helix and
+    // time_reached is the stationary time. Given too little time: Warning, the reason in
+    // the message, and no end time reported as a stationary time (time_reached 0).
+    let mut h = Harness::start();
+    let f = 1e-12;
+    let (reply, out) = h.call(header(RequestKind::Characterise), &sphere_helix(f));
+    let text = reply.message_text();
+    assert_eq!(reply.status, Status::Ok as u32, "{text}");
+    assert!(text.contains("helical") && text.contains("pitch"), "{text}");
+    assert!(reply.time_reached > 0.0);
+    let settled = out
+        .iter()
+        .find(|e| e.kind == EntryKind::Body as u32)
+        .unwrap();
+    let w = settled.angular_velocity;
+    assert!(
+        w[1].abs() > 0.0 && w[0].hypot(w[2]) < 1e-6 * w[1].abs(),
+        "{w:?}"
+    );
+    let v = settled.velocity;
+    assert!(v[1] < 0.0 && v[0].hypot(v[2]) < 1e-6 * v[1].abs(), "{v:?}");
+    let mut short = header(RequestKind::Characterise);
+    short.duration = 0.01;
+    let (reply, _) = h.call(short, &sphere_helix(f));
+    let text = reply.message_text();
+    assert_eq!(reply.status, Status::Warning as u32, "{text}");
+    assert!(text.contains("not converged"), "{text}");
+    assert_eq!(reply.time_reached, 0.0);
+}
+
 #[test]
 fn advance_moves_a_lone_sphere_by_stokes_law_and_merges_on_contact() {
     let mut h = Harness::start();

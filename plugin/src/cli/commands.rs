@@ -83,6 +83,30 @@ pub enum CliError {
     Serve(#[from] crate::service::ServeError),
 }
 
+impl CliError {
+    /// The process exit status: 2 for bad input (a usage error, an unreadable or invalid
+    /// geometry, an option out of range), as for command-line syntax errors; 1 when a
+    /// method failed on valid input.
+    pub fn exit_code(&self) -> u8 {
+        use crate::dynamics::TerminalError;
+        match self {
+            CliError::Usage(_)
+            | CliError::Read { .. }
+            | CliError::Xyz { .. }
+            | CliError::Geometry(_)
+            | CliError::Integrator(_)
+            | CliError::Model(_)
+            | CliError::Dynamics(DynamicsError::Options(_))
+            | CliError::Settle(
+                SettleError::Options(_)
+                | SettleError::SeveralBodies(_)
+                | SettleError::Terminal(TerminalError::BadForce(_) | TerminalError::Options(_)),
+            ) => 2,
+            _ => 1,
+        }
+    }
+}
+
 /// Runs a parsed command line and returns what to print.
 pub fn run(cli: &Cli) -> Result<String, CliError> {
     match &cli.command {

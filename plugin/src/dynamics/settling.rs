@@ -134,7 +134,8 @@ pub struct SettleSummary {
     pub converged: bool,
     /// Why not, when not converged.
     pub reason: Option<String>,
-    /// The terminal motion: the reached state's when converged, else the trajectory's end.
+    /// The terminal motion: the reached state's when converged; else the trajectory's end
+    /// (or, without time stepping, the most likely stable state).
     pub motion: SteadyMotion,
     /// Rotation from the input frame to the settled one (for a state of the analysis: the
     /// smallest such rotation, see [`TerminalState::orientation`]).
@@ -258,19 +259,23 @@ pub fn settle(
             ));
         };
         let reached = reached_from(&cache.mobility, &force, &analysis, &g);
-        return Ok(from_state(
-            analysis,
-            reached,
-            None,
-            None,
-            None,
-            0,
-            Vec::new(),
-            || {
+        let shown = &analysis.states[reached.unwrap_or(0)];
+        return Ok(SettleSummary {
+            converged: reached.is_some(),
+            reason: reached.is_none().then(|| {
                 "the start reaches no stable state of the orientation dynamics within its horizon"
                     .into()
-            },
-        ));
+            }),
+            motion: shown.motion,
+            orientation: shown.orientation,
+            terminal: Some(analysis),
+            reached,
+            window: None,
+            fixed_point_deviation: None,
+            t_stationary: None,
+            steps: 0,
+            samples: Vec::new(),
+        });
     }
     let window = o
         .window_time
@@ -282,11 +287,7 @@ pub fn settle(
     let (v_b, w_b) = last.body_frame();
     let n_end = last.orientation.inverse() * g;
     if let Some(analysis) = terminal {
-        let nearest = analysis
-            .nearest(&n_end)
-            .map(|s| analysis.states.iter().position(|x| std::ptr::eq(x, s)))
-            .expect("at least one state")
-            .expect("found in the list");
+        let nearest = analysis.nearest(&n_end).expect("at least one state");
         let state = &analysis.states[nearest];
         let deviation = (v_b - state.velocity_body)
             .norm()
@@ -307,30 +308,26 @@ pub fn settle(
             )),
             _ => None,
         };
-        return Ok(match reason {
-            None => from_state(
-                analysis,
-                Some(nearest),
-                Some(window),
-                Some(deviation),
-                t_stationary,
-                steps,
-                samples,
-                String::new,
+        let (motion, orientation, reached) = match &reason {
+            None => (state.motion, state.orientation, Some(nearest)),
+            Some(_) => (
+                SteadyMotion::new(&last.orientation, &v_b, &w_b, &g, size),
+                last.orientation,
+                None,
             ),
-            Some(reason) => SettleSummary {
-                converged: false,
-                reason: Some(reason),
-                motion: SteadyMotion::new(&last.orientation, &v_b, &w_b, &g, size),
-                orientation: last.orientation,
-                terminal: Some(analysis),
-                reached: None,
-                window: Some(window),
-                fixed_point_deviation: Some(deviation),
-                t_stationary,
-                steps,
-                samples,
-            },
+        };
+        return Ok(SettleSummary {
+            converged: reason.is_none(),
+            reason,
+            motion,
+            orientation,
+            terminal: Some(analysis),
+            reached,
+            window: Some(window),
+            fixed_point_deviation: Some(deviation),
+            t_stationary,
+            steps,
+            samples,
         });
     }
     Ok(SettleSummary {
@@ -348,37 +345,6 @@ pub fn settle(
         steps,
         samples,
     })
-}
-
-/// The summary of a run that reached the state `reached` of `analysis` (`None`: not
-/// converged, for `why`).
-#[allow(clippy::too_many_arguments)]
-fn from_state(
-    analysis: TerminalStates,
-    reached: Option<usize>,
-    window: Option<f64>,
-    deviation: Option<f64>,
-    t_stationary: Option<f64>,
-    steps: usize,
-    samples: Vec<SettleSample>,
-    why: impl FnOnce() -> String,
-) -> SettleSummary {
-    let state = reached.map(|k| analysis.states[k].clone());
-    let fallback = analysis.states[0].clone();
-    let shown = state.as_ref().unwrap_or(&fallback);
-    SettleSummary {
-        converged: state.is_some(),
-        reason: state.is_none().then(why),
-        motion: shown.motion,
-        orientation: shown.orientation,
-        terminal: Some(analysis),
-        reached,
-        window,
-        fixed_point_deviation: deviation,
-        t_stationary,
-        steps,
-        samples,
-    }
 }
 
 /// Steps `scene` until the stop rule (module doc) holds or `t_end`; the samples and the

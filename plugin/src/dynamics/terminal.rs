@@ -265,13 +265,10 @@ impl TerminalStates {
         (rate.is_finite() && !self.every_orientation_steady).then(|| 1.0 / rate)
     }
 
-    /// The steady state closest to the body-frame gravity `n`.
-    pub fn nearest(&self, n: &Vector3<f64>) -> Option<&TerminalState> {
-        self.states.iter().min_by(|a, b| {
-            let da = (a.gravity_body - n).norm();
-            let db = (b.gravity_body - n).norm();
-            da.total_cmp(&db)
-        })
+    /// The index of the steady state closest to the body-frame gravity `n`.
+    pub fn nearest(&self, n: &Vector3<f64>) -> Option<usize> {
+        let distance = |k: &usize| (self.states[*k].gravity_body - n).norm();
+        (0..self.states.len()).min_by(|a, b| distance(a).total_cmp(&distance(b)))
     }
 }
 
@@ -660,7 +657,7 @@ mod tests {
                 for (a, b) in [half - disc, half + disc].iter().zip(&s.eigenvalues) {
                     assert!((a - b).norm() < 1e-6 * rate, "{a} vs {b}");
                 }
-                let antipode = analysis.nearest(&-n).unwrap();
+                let antipode = &analysis.states[analysis.nearest(&-n).unwrap()];
                 let opposite = match s.stability {
                     Stability::Stable => Stability::Unstable,
                     Stability::Unstable => Stability::Stable,

@@ -302,7 +302,7 @@ fn settle_finds_a_helix_and_refuses_bad_input_with_exit_status_2() {
             vec!["settle", path, "--stationary-tolerance", "0"],
             "tolerance",
         ),
-        (vec!["settle", path, "--window-time", "-1"], "window"),
+        (vec!["settle", path, "--window-time=-1"], "window"),
         (vec!["settle", empty.to_str().unwrap()], ""),
     ] {
         let out = easd(&args);

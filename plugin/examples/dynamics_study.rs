@@ -397,7 +397,7 @@ fn stability(out: &Path) -> Result<()> {
 }
 
 /// Thesis Fig. 8.1: a DLCA aggregate of 32 spheres released in three orientations settles
-/// at one terminal speed (rung 1, RK4, dt 0.1, window of 40 a/u0 in time).
+/// at one terminal speed (rung 1, RK4, dt 0.1, the default stop rule of `settle`).
 fn dlca_orientations(out: &Path) -> Result<()> {
     let body = easd::generate::dlca(32, 9, &easd::generate::DlcaOptions::default())?;
     let mut lines = Vec::new();
@@ -414,8 +414,6 @@ fn dlca_orientations(out: &Path) -> Result<()> {
         let rotated: Vec<_> = body.iter().map(|p| q * p).collect();
         let options = easd::dynamics::SettleOptions {
             dt: 0.1,
-            t_end: Some(400.0),
-            window_time: Some(40.0),
             ..Default::default()
         };
         let summary = easd::dynamics::settle(&Configuration::single_body(rotated)?, &options)?;
@@ -423,9 +421,11 @@ fn dlca_orientations(out: &Path) -> Result<()> {
             csv.push_str(&format!("{k},{},{}\n", s.t, s.velocity.norm()));
         }
         println!(
-            "DLCA-32 orientation {k}: start speed {:.4}, terminal {:.4} u0, stationary at {:?}",
+            "DLCA-32 orientation {k}: start speed {:.4}, terminal {:.7} u0 ({}, converged {}), stationary at {:?}",
             summary.samples[0].velocity.norm(),
             summary.motion.terminal_speed,
+            summary.motion.motion.name(),
+            summary.converged,
             summary.t_stationary
         );
         lines.push(Line {

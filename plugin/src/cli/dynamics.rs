@@ -58,7 +58,6 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
             ..SdOptions::default()
         },
         step_tolerance: args.tolerance,
-        ..SettleOptions::default()
     };
     let start = Instant::now();
     let summary = settle(&config, &options)?;

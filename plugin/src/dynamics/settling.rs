@@ -474,39 +474,65 @@ mod tests {
     }
 
     #[test]
-    fn aggregate32_reaches_one_state_from_three_random_starts() {
-        // examples/aggregate32.xyz from three seeded random orientations: the same steady
-        // state (speed and kind, to 1e-6: the analyses differ only by the frame covariance
-        // of the resistance, ~1e-10), and each long integration ends on it (1e-6: the stop
-        // rule certifies 1e-8 times AGREEMENT).
+    fn aggregates_reach_their_stable_state_from_three_random_starts() {
+        // examples/aggregate32.xyz and five generated aggregates, each from three seeded
+        // random orientations. Every run converges; its long integration ends on the fixed
+        // point (1e-6: the stop rule certifies 1e-8 times AGREEMENT) and on the state the
+        // orientation dynamics (1) alone predicts from that start (the fixed-point-only
+        // run); a body with one stable state reaches it from every start (speed, kind and
+        // rotation rate to 1e-6: the analyses of the rotated inputs differ only by the
+        // frame covariance of the resistance, ~1e-10).
+        use crate::generate::{dlca, tunable, DlcaOptions};
         let xyz = crate::geometry::parse_xyz(include_str!(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../examples/aggregate32.xyz"
         )))
         .unwrap();
+        let bodies = [
+            xyz.positions,
+            dlca(12, 1, &DlcaOptions::default()).unwrap(),
+            dlca(20, 2, &DlcaOptions::default()).unwrap(),
+            dlca(28, 3, &DlcaOptions::default()).unwrap(),
+            tunable(16, 2.2, 1.3, 4).unwrap(),
+            tunable(24, 2.2, 1.3, 5).unwrap(),
+        ];
         let mut rng = Rng::new(12);
-        let mut found = Vec::new();
-        for _ in 0..3 {
-            let q = random_rotation(&mut rng);
-            let s = settle(&rotated(&xyz.positions, &q), &options()).unwrap();
-            assert!(s.converged, "{:?}", s.reason);
-            assert!(s.fixed_point_deviation.unwrap() < 1e-6);
-            let end = s.samples.last().unwrap();
-            let along = end.velocity.dot(&-Vector3::y());
-            let state = s.state().unwrap();
-            // The integrated end's velocity along gravity equals the state's drift.
-            let drift = state.velocity_body.dot(&state.gravity_body);
-            assert!((along - drift).abs() < 1e-6 * drift, "{along} vs {drift}");
-            found.push((
-                s.motion.motion,
-                s.motion.terminal_speed,
-                s.motion.rotation_rate,
-            ));
-        }
-        for f in &found {
-            assert_eq!(f.0, found[0].0, "{found:?}");
-            assert!((f.1 / found[0].1 - 1.0).abs() < 1e-6, "{found:?}");
-            assert!((f.2 - found[0].2).abs() < 1e-6 * found[0].1, "{found:?}");
+        for (b, body) in bodies.iter().enumerate() {
+            let mut found = Vec::new();
+            let mut n_stable = 0;
+            for _ in 0..3 {
+                let config = rotated(body, &random_rotation(&mut rng));
+                let s = settle(&config, &options()).unwrap();
+                assert!(s.converged, "body {b}: {:?}", s.reason);
+                assert!(s.fixed_point_deviation.unwrap() < 1e-6);
+                let predicted = settle(
+                    &config,
+                    &SettleOptions {
+                        integrate: false,
+                        ..options()
+                    },
+                )
+                .unwrap();
+                assert_eq!(predicted.reached, s.reached, "body {b}");
+                let end = s.samples.last().unwrap();
+                let state = s.state().unwrap();
+                let drift = state.velocity_body.dot(&state.gravity_body);
+                let along = end.velocity.dot(&-Vector3::y());
+                assert!((along - drift).abs() < 1e-6 * drift, "{along} vs {drift}");
+                n_stable = s.terminal.as_ref().unwrap().stable().count();
+                found.push((
+                    s.motion.motion,
+                    s.motion.terminal_speed,
+                    s.motion.rotation_rate,
+                ));
+            }
+            if n_stable == 1 {
+                for f in &found {
+                    assert_eq!(f.0, found[0].0, "body {b}: {found:?}");
+                    assert!((f.1 / found[0].1 - 1.0).abs() < 1e-6, "body {b}: {found:?}");
+                    assert!((f.2 - found[0].2).abs() < 1e-6 * found[0].1, "{found:?}");
+                }
+            }
         }
     }
 

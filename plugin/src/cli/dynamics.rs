@@ -195,7 +195,17 @@ fn settle_json(
         map.insert("state".into(), Value::Null);
     }
     let terminal = summary.terminal.as_ref();
-    let stable: Vec<Value> = terminal.map_or(Vec::new(), |t| t.stable().map(state_json).collect());
+    let stable: Vec<Value> = terminal.map_or(Vec::new(), |t| {
+        t.stable_indices()
+            .map(|k| {
+                let mut value = state_json(&t.states[k]);
+                let check = summary.confirmations.iter().find(|c| c.state == k);
+                value["confirmed"] = json!(check.map(|c| c.confirmed));
+                value["confirmation_deviation"] = json!(check.map(|c| c.deviation));
+                value
+            })
+            .collect()
+    });
     let steady: Vec<Value> =
         terminal.map_or(Vec::new(), |t| t.states.iter().map(state_json).collect());
     let last = summary.samples.last().map(|s| {

@@ -48,8 +48,9 @@ pub use options::{AdvanceOptions, OnContact, DEFAULT_CONTACT_DISTANCE};
 pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{
-    settle, SettleError, SettleOptions, SettleSample, SettleSummary, AGREEMENT, DEFAULT_T_END,
-    FALLBACK_WINDOW, MIN_WINDOW_STEPS, RELAXATION_WINDOWS, T_END_TIME_SCALES,
+    settle, Confirmation, SettleError, SettleOptions, SettleSample, SettleSummary, AGREEMENT,
+    CONFIRMATION_TILT, DEFAULT_T_END, FALLBACK_WINDOW, MIN_WINDOW_STEPS, RELAXATION_WINDOWS,
+    T_END_TIME_SCALES,
 };
 pub use terminal::{
     reached_from, terminal_states, Motion, Stability, SteadyMotion, TerminalError, TerminalOptions,

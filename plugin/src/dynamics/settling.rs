@@ -54,6 +54,9 @@ pub const DEFAULT_T_END: f64 = 1000.0;
 /// See [`DEFAULT_T_END`].
 pub const T_END_TIME_SCALES: f64 = 100.0;
 
+/// Tilt (rad) of the starts from which every stable state is confirmed by time stepping.
+pub const CONFIRMATION_TILT: f64 = 0.05;
+
 /// A stationary trajectory has converged onto a steady state when its end differs from
 /// the state's body-frame velocities by at most this many `tolerance |V_b|`.
 pub const AGREEMENT: f64 = 10.0;
@@ -127,6 +130,20 @@ impl SettleSample {
     }
 }
 
+/// A stable state confirmed by time stepping from [`CONFIRMATION_TILT`] next to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Confirmation {
+    /// The state's index in [`SettleSummary::terminal`].
+    pub state: usize,
+    /// The trajectory became stationary, on this state, within [`AGREEMENT`] tolerances.
+    pub confirmed: bool,
+    /// Relative difference of the trajectory's end from the state (as
+    /// [`SettleSummary::fixed_point_deviation`]).
+    pub deviation: f64,
+    /// When it became stationary.
+    pub t_stationary: Option<f64>,
+}
+
 /// The outcome of a settling run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SettleSummary {
@@ -149,6 +166,9 @@ pub struct SettleSummary {
     /// Largest relative difference between the trajectory's end and the reached state
     /// (body-frame velocity, angular velocity times the body radius, over `|V_b|`).
     pub fixed_point_deviation: Option<f64>,
+    /// Every stable state (free space, when integrating and not every orientation is
+    /// steady) confirmed by its own trajectory.
+    pub confirmations: Vec<Confirmation>,
     /// When the stop rule was met (`None`: not within `t_end`, or not integrated).
     pub t_stationary: Option<f64>,
     /// Steps taken.
@@ -272,6 +292,7 @@ pub fn settle(
             reached,
             window: None,
             fixed_point_deviation: None,
+            confirmations: Vec::new(),
             t_stationary: None,
             steps: 0,
             samples: Vec::new(),
@@ -281,6 +302,7 @@ pub fn settle(
         .window_time
         .unwrap_or(time_scale.map_or(FALLBACK_WINDOW, |t| RELAXATION_WINDOWS * t))
         .max(MIN_WINDOW_STEPS * o.dt);
+    let template = scene.clone();
     let (samples, t_stationary) = integrate(&mut scene, o, t_end, window, size)?;
     let last = *samples.last().expect("at least the initial sample");
     let steps = samples.len() - 1;
@@ -289,10 +311,11 @@ pub fn settle(
     if let Some(analysis) = terminal {
         let nearest = analysis.nearest(&n_end).expect("at least one state");
         let state = &analysis.states[nearest];
-        let deviation = (v_b - state.velocity_body)
-            .norm()
-            .max((w_b - state.angular_velocity_body).norm() * size)
-            / state.velocity_body.norm();
+        let deviation = deviation_from(&last, state, size);
+        let confirmations = match analysis.every_orientation_steady {
+            true => Vec::new(),
+            false => confirm(&template, &analysis, o, t_end, window, size)?,
+        };
         let stable = analysis.every_orientation_steady || state.stability == Stability::Stable;
         let reason = match (t_stationary, stable) {
             (None, _) => Some(format!(
@@ -325,6 +348,7 @@ pub fn settle(
             reached,
             window: Some(window),
             fixed_point_deviation: Some(deviation),
+            confirmations,
             t_stationary,
             steps,
             samples,
@@ -341,10 +365,60 @@ pub fn settle(
         reached: None,
         window: Some(window),
         fixed_point_deviation: None,
+        confirmations: Vec::new(),
         t_stationary,
         steps,
         samples,
     })
+}
+
+/// Largest relative difference of a sample's body-frame velocities from a steady state's
+/// (angular velocity times the body radius `size`, over the state's speed).
+fn deviation_from(sample: &SettleSample, state: &TerminalState, size: f64) -> f64 {
+    let (v_b, w_b) = sample.body_frame();
+    (v_b - state.velocity_body)
+        .norm()
+        .max((w_b - state.angular_velocity_body).norm() * size)
+        / state.velocity_body.norm()
+}
+
+/// Confirms every stable state of `analysis` by stepping `template` (the body at rest
+/// orientation, its rung-1 mobility cached) from the state tilted by
+/// [`CONFIRMATION_TILT`] about a horizontal axis, with the run's stop rule.
+fn confirm(
+    template: &Scene,
+    analysis: &TerminalStates,
+    o: &SettleOptions,
+    t_end: f64,
+    window: f64,
+    size: f64,
+) -> Result<Vec<Confirmation>, SettleError> {
+    analysis
+        .stable_indices()
+        .map(|k| {
+            let state = &analysis.states[k];
+            let n = state.gravity_body;
+            let axis = n
+                .cross(&Vector3::x())
+                .try_normalize(0.5)
+                .unwrap_or_else(|| n.cross(&Vector3::y()).normalize());
+            let mut scene = template.clone();
+            scene.bodies[0].orientation =
+                state.orientation * UnitQuaternion::from_scaled_axis(axis * CONFIRMATION_TILT);
+            let (samples, t_stationary) = integrate(&mut scene, o, t_end, window, size)?;
+            let last = samples.last().expect("at least the initial sample");
+            let deviation = deviation_from(last, state, size);
+            let n_end = last.orientation.inverse() * o.gravity.normalize();
+            Ok(Confirmation {
+                state: k,
+                confirmed: t_stationary.is_some()
+                    && analysis.nearest(&n_end) == Some(k)
+                    && deviation <= AGREEMENT * o.tolerance,
+                deviation,
+                t_stationary,
+            })
+        })
+        .collect()
 }
 
 /// Steps `scene` until the stop rule (module doc) holds or `t_end`; the samples and the
@@ -520,6 +594,13 @@ mod tests {
                 let along = end.velocity.dot(&-Vector3::y());
                 assert!((along - drift).abs() < 1e-6 * drift, "{along} vs {drift}");
                 n_stable = s.terminal.as_ref().unwrap().stable().count();
+                // Every stable state is also confirmed by its own trajectory.
+                assert_eq!(s.confirmations.len(), n_stable);
+                assert!(
+                    s.confirmations.iter().all(|c| c.confirmed),
+                    "{:?}",
+                    s.confirmations
+                );
                 found.push((
                     s.motion.motion,
                     s.motion.terminal_speed,

@@ -237,10 +237,14 @@ pub struct TerminalStates {
 impl TerminalStates {
     /// The stable states (largest basin first); with every orientation steady, the start.
     pub fn stable(&self) -> impl Iterator<Item = &TerminalState> {
+        self.stable_indices().map(|k| &self.states[k])
+    }
+
+    /// The indices of the stable states in [`Self::states`].
+    pub fn stable_indices(&self) -> impl Iterator<Item = usize> + '_ {
         let all = self.every_orientation_steady;
-        self.states
-            .iter()
-            .filter(move |s| all || s.stability == Stability::Stable)
+        (0..self.states.len())
+            .filter(move |&k| all || self.states[k].stability == Stability::Stable)
     }
 
     /// The longest relaxation time of the stable states, `a/u0`.

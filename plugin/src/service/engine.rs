@@ -389,6 +389,9 @@ fn characterise(
             (true, None) => {}
             (false, _) => all_converged = false,
         }
+        if summary.confirmations.iter().any(|c| !c.confirmed) {
+            header.status = Status::Warning as u32;
+        }
     }
     header.steps = steps;
     header.time_reached = if all_converged { time } else { 0.0 };
@@ -446,6 +449,14 @@ fn body_note(id: u64, summary: &crate::dynamics::SettleSummary, strength: f64, a
             basins.len(),
             basins.join(" ")
         ));
+        let unconfirmed = summary
+            .confirmations
+            .iter()
+            .filter(|c| !c.confirmed)
+            .count();
+        if unconfirmed > 0 {
+            note.push_str(&format!(", {unconfirmed} not confirmed by time stepping"));
+        }
     }
     note
 }

@@ -88,7 +88,7 @@ typedef enum easd_request_kind {
     EASD_REQUEST_MOBILITY = 2,     /* external forces/torques -> velocities, hydrodynamic loads */
     EASD_REQUEST_RESISTANCE = 3,   /* imposed body velocities -> hydrodynamic forces/torques */
     EASD_REQUEST_ADVANCE = 4,      /* integrate for `duration`, with contact events */
-    EASD_REQUEST_CHARACTERISE = 5, /* per body alone: settling velocity and orientation */
+    EASD_REQUEST_CHARACTERISE = 5, /* per body alone: terminal settling state */
     EASD_REQUEST_VALIDATE = 6,     /* check the scene only and echo it */
     EASD_REQUEST_SHUTDOWN = 7      /* stop the service after answering */
 } easd_request_kind;
@@ -232,7 +232,8 @@ typedef struct easd_response_header {
     uint32_t max_spheres;     /*   36  hello: most spheres per request; otherwise 0 */
     uint64_t wall_ns;         /*   40  service wall time for the request, ns */
     double time_reached;      /*   48  advance: simulated time reached, s;
-                                        characterise: settling time, s */
+                                        characterise: largest stationary time, s,
+                                        when every body converged; else 0 (Warning) */
     uint64_t steps;           /*   56  advance, characterise: time steps taken */
     easd_wire_contact events[EASD_MAX_EVENTS]; /* 64  the first n_events valid */
     uint8_t message[EASD_MESSAGE_LEN];         /* 960  UTF-8, NUL padded: the error, the

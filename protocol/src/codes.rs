@@ -39,7 +39,8 @@ wire_enum! {
         Resistance = 3,
         /// Integrate the bodies' motion for `duration`, with contact events.
         Advance = 4,
-        /// Per body alone in free space: terminal settling velocity and settled orientation.
+        /// Per body alone in free space: its terminal settling state (terminal velocity,
+        /// the state's angular velocity, settled orientation; helix in the message).
         Characterise = 5,
         /// Check the scene only and echo it (what the service would accept).
         Validate = 6,

@@ -167,7 +167,8 @@ pub struct ResponseHeader {
     /// Service wall time for the request, ns.
     pub wall_ns: u64,
     /// Advance: simulated time reached, s (less than asked when stopped at a contact).
-    /// Characterise: settling time, s.
+    /// Characterise: the largest stationary time of the bodies, s, when every body
+    /// converged onto a stable terminal state; 0 otherwise (status Warning).
     pub time_reached: f64,
     /// Advance and characterise: time steps taken.
     pub steps: u64,

@@ -49,8 +49,8 @@ pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{
     settle, Confirmation, SettleError, SettleOptions, SettleSample, SettleSummary, AGREEMENT,
-    CONFIRMATION_TILT, DEFAULT_T_END, FALLBACK_WINDOW, MIN_WINDOW_STEPS, RELAXATION_WINDOWS,
-    T_END_TIME_SCALES,
+    CONFIRMATION_TILT, DEFAULT_T_END, FALLBACK_WINDOW, MAX_DEFAULT_T_END, MIN_WINDOW_STEPS,
+    RELAXATION_WINDOWS, T_END_TIME_SCALES,
 };
 pub use terminal::{
     reached_from, terminal_states, Motion, Stability, SteadyMotion, TerminalError, TerminalOptions,

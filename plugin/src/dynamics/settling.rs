@@ -48,11 +48,16 @@ pub const MIN_WINDOW_STEPS: f64 = 10.0;
 pub const FALLBACK_WINDOW: f64 = 50.0;
 
 /// Default `t_end`: the larger of this (`a/u0`) and [`T_END_TIME_SCALES`] slowest time
-/// scales.
+/// scales, at most [`MAX_DEFAULT_T_END`].
 pub const DEFAULT_T_END: f64 = 1000.0;
 
 /// See [`DEFAULT_T_END`].
 pub const T_END_TIME_SCALES: f64 = 100.0;
+
+/// The default `t_end` is at most this (`a/u0`): a nearly symmetric body has a nearly
+/// neutral orientation dynamics (time scales without bound); its run ends here with
+/// `converged: false` and the time scale in the reason.
+pub const MAX_DEFAULT_T_END: f64 = 5.0e4;
 
 /// Tilt (rad) of the starts from which every stable state is confirmed by time stepping.
 pub const CONFIRMATION_TILT: f64 = 0.05;
@@ -269,7 +274,7 @@ pub fn settle(
         .and_then(TerminalStates::slowest_time_scale);
     let t_end = o.t_end.unwrap_or_else(|| {
         time_scale.map_or(DEFAULT_T_END, |t| {
-            (T_END_TIME_SCALES * t).max(DEFAULT_T_END)
+            (T_END_TIME_SCALES * t).clamp(DEFAULT_T_END, MAX_DEFAULT_T_END)
         })
     });
     if !o.integrate {
@@ -319,8 +324,9 @@ pub fn settle(
         let stable = analysis.every_orientation_steady || state.stability == Stability::Stable;
         let reason = match (t_stationary, stable) {
             (None, _) => Some(format!(
-                "not stationary within t_end = {t_end} a/u0 (window {window:.4} a/u0, tolerance {:e})",
-                o.tolerance
+                "not stationary within t_end = {t_end} a/u0 (window {window:.4} a/u0, tolerance {:e}; slowest time scale {:.4e} a/u0)",
+                o.tolerance,
+                time_scale.unwrap_or(f64::NAN)
             )),
             (Some(_), false) => Some(format!(
                 "stationary next to a {} steady state, not a stable one",
@@ -748,6 +754,28 @@ mod tests {
         assert!(!s.converged);
         assert!(s.reason.unwrap().contains("not stationary"));
         assert_eq!(s.t_stationary, None);
+    }
+
+    #[test]
+    fn a_nearly_symmetric_body_ends_at_the_default_cap_and_says_why() {
+        // A straight chain kinked by 1e-4 a: its orientation dynamics is nearly neutral
+        // (time scales ~1e5 a/u0), so the default t_end stops at MAX_DEFAULT_T_END and the
+        // run reports converged: false with the time scale, instead of running for ever
+        // or calling the body settled.
+        let mut chain: Vec<_> = (0..5)
+            .map(|k| Vector3::new(2.0 * k as f64, 0.0, 0.0))
+            .collect();
+        chain[2].y = 1e-4;
+        chain[4].z = 2e-4;
+        let o = SettleOptions {
+            dt: 1.0,
+            ..options()
+        };
+        let s = settle(&Configuration::single_body(chain).unwrap(), &o).unwrap();
+        assert!(!s.converged);
+        assert!(s.reason.unwrap().contains("slowest time scale"));
+        let t_end = s.samples.last().unwrap().t;
+        assert!((t_end - MAX_DEFAULT_T_END).abs() < 1e-6, "{t_end}");
     }
 
     #[test]

@@ -36,6 +36,7 @@ mod report;
 mod scene;
 mod settling;
 mod steppers;
+mod stop_rule;
 mod terminal;
 mod trimers;
 mod velocities;
@@ -48,9 +49,12 @@ pub use options::{AdvanceOptions, OnContact, DEFAULT_CONTACT_DISTANCE};
 pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{
-    settle, Confirmation, SettleError, SettleOptions, SettleSample, SettleSummary, AGREEMENT,
-    CONFIRMATION_TILT, DEFAULT_T_END, FALLBACK_WINDOW, MAX_DEFAULT_T_END, MIN_WINDOW_STEPS,
-    RELAXATION_WINDOWS, T_END_TIME_SCALES,
+    settle, SettleError, SettleOptions, SettleSample, SettleSummary, DEFAULT_T_END,
+    MAX_DEFAULT_T_END, T_END_TIME_SCALES,
+};
+pub use stop_rule::{
+    Confirmation, AGREEMENT, CONFIRMATION_TILT, FALLBACK_WINDOW, MIN_WINDOW_STEPS,
+    RELAXATION_WINDOWS,
 };
 pub use terminal::{
     reached_from, terminal_states, Motion, Stability, SteadyMotion, TerminalError, TerminalOptions,

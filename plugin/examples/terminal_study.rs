@@ -9,7 +9,10 @@
 //! helical, rotation rate, helix radius against R_gyr, pitch, basins), the slowest
 //! relaxation time and the time the default `settle` takes to become stationary, and
 //! posdrag's angle from the most likely stable state and its drag error. Writes
-//! `terminal_states.csv` and prints the tables recorded in docs/dynamics.md.
+//! `terminal_states.csv`, `posdrag_vs_settled.png` (posdrag's drag error in percent
+//! against N, log N; one marker per aggregate, DLCA/tunable times the models in red,
+//! blue, green, orange; lines through the means) and prints the tables recorded in
+//! docs/dynamics.md.
 
 use easd::characterize::{projected_area, radius_of_gyration};
 use easd::correlations::posdrag;
@@ -18,6 +21,7 @@ use easd::dynamics::{
 };
 use easd::generate::{dlca, tunable, DlcaOptions};
 use easd::geometry::Configuration;
+use easd::render::{line_plot, Line, Scale};
 use easd::stokesian::{Model, SdOptions};
 use nalgebra::Vector3;
 use std::path::PathBuf;
@@ -186,6 +190,49 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
+    let colours = [[200, 30, 30], [30, 90, 200], [20, 150, 60], [230, 140, 0]];
+    let mut lines = Vec::new();
+    let groups = ["dlca", "tunable"]
+        .iter()
+        .flat_map(|f| models.iter().map(move |m| (*f, *m)));
+    for (k, (family, model)) in groups.enumerate() {
+        let group: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.family == family && r.model == model)
+            .collect();
+        let colour = colours[k % colours.len()];
+        let points = group
+            .iter()
+            .map(|r| (r.n as f64, 100.0 * r.posdrag_drag_error))
+            .collect();
+        lines.push(Line {
+            points,
+            colour,
+            line: false,
+            marker: 3,
+        });
+        let means = [8usize, 16, 32, 64, 128]
+            .iter()
+            .map(|&n| {
+                let e: Vec<f64> = group
+                    .iter()
+                    .filter(|r| r.n == n)
+                    .map(|r| r.posdrag_drag_error)
+                    .collect();
+                (n as f64, 100.0 * e.iter().sum::<f64>() / e.len() as f64)
+            })
+            .collect();
+        lines.push(Line {
+            points: means,
+            colour,
+            line: true,
+            marker: 0,
+        });
+    }
+    let image = line_plot(&lines, (Scale::Log, Scale::Linear), 640, 420);
+    image.write_png(std::io::BufWriter::new(std::fs::File::create(
+        out.join("posdrag_vs_settled.png"),
+    )?))?;
     let slowest = rows.iter().map(|r| r.rate).fold(f64::INFINITY, f64::min);
     println!("smallest rotation rate of a likely state: {slowest:.3e} u0/a");
     Ok(())

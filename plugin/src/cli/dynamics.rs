@@ -110,7 +110,7 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
         let q = summary.orientation.quaternion();
         let state = match (summary.converged, m.motion) {
             (true, Motion::Helical) => format!(
-                "helical: rotation rate {:.6} u0/a, helix radius {:.6} a, pitch {:.6} a",
+                "helical: rotation rate {:.6e} u0/a, helix radius {:.6e} a, pitch {:.6e} a",
                 m.rotation_rate,
                 m.helix_radius,
                 m.helix_pitch.unwrap_or(f64::NAN)

@@ -11,10 +11,10 @@
 //! ```
 //!
 //! with the blocks `A = M_b[UF]` and `C = M_b[WF]` of the body-frame mobility (the
-//! translation-rotation coupling of an arbitrary body: Happel & Brenner 1965, Low Reynolds
-//! Number Hydrodynamics, eqs. 5-4.4 and 5-6.1; Kim & Karrila 1991, eq. 5.7). The orientation
-//! (body to world) obeys `dQ/dt = Q [W_b]x` (thesis A.4 in body-frame form), so gravity seen
-//! from the body obeys
+//! translation-rotation coupling of a body of arbitrary shape: Happel & Brenner 1965, Low
+//! Reynolds Number Hydrodynamics, ch. 5; Kim & Karrila 1991, Microhydrodynamics, ch. 5).
+//! The orientation (body to world) obeys `dQ/dt = Q [W_b]x` (thesis A.4 in body-frame
+//! form), so gravity seen from the body obeys (equations (1) and (2) are derived here)
 //!
 //! ```text
 //! dn/dt = (dQ/dt)^T g = -[W_b]x Q^T g = n x W_b = |F| n x (C n)                       (1)

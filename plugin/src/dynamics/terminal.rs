@@ -73,7 +73,8 @@ pub const CAPTURE_RADIUS: f64 = 1e-3;
 
 /// `C` within this of `mu I` (relative, `||C - mu I||_F l <= this ||A||_F` with the body's
 /// radius `l`: a rotation rate that moves the body's surface by this fraction of its speed)
-/// counts as `mu I`: every orientation steady. Symmetric bodies reach 1e-13 and less.
+/// counts as `mu I`: every orientation steady (symmetric bodies sit at rounding level;
+/// the doublet and straight-chain tests hold it).
 pub const ISOTROPIC_COUPLING: f64 = 1e-9;
 
 /// A steady state with `|W_b| l` below this fraction of `|V_b|` is translating.

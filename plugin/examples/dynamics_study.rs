@@ -417,7 +417,8 @@ fn dlca_orientations(out: &Path) -> Result<()> {
             ..Default::default()
         };
         let summary = easd::dynamics::settle(&Configuration::single_body(rotated)?, &options)?;
-        for s in &summary.samples {
+        // Every 4th step (0.4 a/u0): the runs last about 500 a/u0.
+        for s in summary.samples.iter().step_by(4) {
             csv.push_str(&format!("{k},{},{}\n", s.t, s.velocity.norm()));
         }
         println!(

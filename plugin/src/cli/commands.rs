@@ -87,14 +87,25 @@ pub enum CliError {
 }
 
 impl CliError {
-    /// The process exit code: 2 for input that names an impossible request (bad option
-    /// values, unknown names), as for clap's own usage errors; 1 for everything else.
+    /// The process exit status: 2 for bad input (a usage error, an unreadable or invalid
+    /// geometry, an option out of range), as for command-line syntax errors; 1 when a
+    /// method failed on valid input.
     pub fn exit_code(&self) -> u8 {
+        use crate::dynamics::TerminalError;
         match self {
             CliError::Usage(_)
-            | CliError::Model(_)
+            | CliError::Read { .. }
+            | CliError::Xyz { .. }
+            | CliError::Geometry(_)
             | CliError::Integrator(_)
-            | CliError::Auto(AutoError::Tolerance(_)) => 2,
+            | CliError::Model(_)
+            | CliError::Auto(AutoError::Tolerance(_))
+            | CliError::Dynamics(DynamicsError::Options(_))
+            | CliError::Settle(
+                SettleError::Options(_)
+                | SettleError::SeveralBodies(_)
+                | SettleError::Terminal(TerminalError::BadForce(_) | TerminalError::Options(_)),
+            ) => 2,
             _ => 1,
         }
     }

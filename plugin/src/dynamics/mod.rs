@@ -36,6 +36,8 @@ mod report;
 mod scene;
 mod settling;
 mod steppers;
+mod stop_rule;
+mod terminal;
 mod trimers;
 mod velocities;
 
@@ -46,6 +48,17 @@ pub use lie::{Pose, Twist};
 pub use options::{AdvanceOptions, OnContact, DEFAULT_CONTACT_DISTANCE};
 pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
-pub use settling::{settle, SettleError, SettleOptions, SettleSample, SettleSummary};
+pub use settling::{
+    settle, SettleError, SettleOptions, SettleSample, SettleSummary, DEFAULT_T_END,
+    MAX_DEFAULT_T_END, T_END_TIME_SCALES,
+};
+pub use stop_rule::{
+    Confirmation, AGREEMENT, CONFIRMATION_TILT, FALLBACK_WINDOW, MIN_WINDOW_STEPS,
+    RELAXATION_WINDOWS,
+};
+pub use terminal::{
+    reached_from, terminal_states, Motion, Stability, SteadyMotion, TerminalError, TerminalOptions,
+    TerminalState, TerminalStates, CAPTURE_RADIUS, ISOTROPIC_COUPLING, TRANSLATING_BELOW,
+};
 pub use trimers::{inclination_deg, linear_trimer, TrimerScene};
 pub use velocities::body_velocities;

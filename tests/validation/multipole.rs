@@ -125,3 +125,54 @@ fn orders_converge_on_a_compact_cluster() {
         assert!(steps[2] < 3e-4, "entry {i}: steps {steps:?}");
     }
 }
+
+#[test]
+fn auto_keeps_its_promise_on_clusters_and_aggregates() {
+    // The model auto chooses for one body is within the tolerance of the converged answer
+    // (mp-l4) and its estimate is an upper bound of that error (the difference of two
+    // successive orders bounds the higher one's error while they converge geometrically).
+    use easd::generate::{dlca, DlcaOptions};
+    use easd::geometry::Configuration;
+    use easd::stokesian::{choose_auto, diagonal_error, Boundary};
+    let s = 2.0 / 8f64.sqrt();
+    let bodies = [
+        vec![
+            Vector3::new(s, s, s),
+            Vector3::new(s, -s, -s),
+            Vector3::new(-s, s, -s),
+            Vector3::new(-s, -s, s),
+        ],
+        (0..6)
+            .map(|i| Vector3::new(2.0 * i as f64, 0.0, 0.0))
+            .collect(),
+        dlca(16, 4, &DlcaOptions::default()).unwrap(),
+    ];
+    for tolerance in [1e-2, 3e-3] {
+        for body in &bodies {
+            let config = Configuration::single_body(body.clone()).unwrap();
+            let choice = choose_auto(&config, &Boundary::Free, tolerance).unwrap();
+            assert!(choice.estimated_error <= tolerance);
+            let labels = vec![0; body.len()];
+            let chosen = body_resistance(body, &labels, choice.model);
+            let converged = body_resistance(body, &labels, Model::MpL4);
+            let error = diagonal_error(&chosen, &converged);
+            assert!(
+                error <= choice.estimated_error + 1e-9,
+                "{} spheres, tolerance {tolerance}: {} is {error:e} off, estimated {:e}",
+                body.len(),
+                choice.model,
+                choice.estimated_error
+            );
+        }
+    }
+    // Lone spheres: every rung is exact, so the cheapest (sd-fts-inter) for several bodies.
+    let config =
+        Configuration::new(vec![Vector3::zeros(), Vector3::new(5.0, 0.0, 0.0)], &[0, 1]).unwrap();
+    let choice = choose_auto(&config, &Boundary::Free, 1e-2).unwrap();
+    assert_eq!(choice.model, Model::SdFtsInter);
+    assert!(choice.estimated_error < 1e-12);
+    // A tolerance outside (0, 1) is refused.
+    for bad in [0.0, 1.0, -1e-3, f64::NAN] {
+        assert!(choose_auto(&config, &Boundary::Free, bad).is_err());
+    }
+}

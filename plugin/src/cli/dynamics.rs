@@ -9,7 +9,7 @@ use crate::dynamics::{
     TerminalState, TrimerScene, Twist,
 };
 use crate::geometry::{write_xyz, Configuration};
-use crate::stokesian::{Model, SdOptions};
+use crate::stokesian::{choose_auto, Model, SdOptions, DEFAULT_TOLERANCE};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde_json::{json, Map, Value};
 use std::io::{IsTerminal, Write};
@@ -38,11 +38,19 @@ fn check_every(every: usize) -> Result<(), CliError> {
 
 pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
     let integrator: Integrator = args.integrator.parse()?;
-    let model: Model = args.model.parse()?;
     let gravity = parse_vector(&args.gravity, "--gravity")?;
     check_every(args.every)?;
     let xyz = read_geometry(&args.file)?;
     let config = Configuration::new(xyz.positions, &xyz.labels)?;
+    let boundary = scene_boundary(&args.boundary)?;
+    // `auto` (the default): the cheapest rung within 1% for this body, chosen once; rung 1
+    // then evaluates it once for the body's geometry.
+    let (model, estimated_error) = if args.model == "auto" {
+        let choice = choose_auto(&config, &boundary, DEFAULT_TOLERANCE)?;
+        (choice.model, Some(choice.estimated_error))
+    } else {
+        (args.model.parse::<Model>()?, None)
+    };
     let options = SettleOptions {
         dt: args.dt,
         t_end: args.t_end,
@@ -54,7 +62,7 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
         seeds: args.seeds,
         sd: SdOptions {
             model,
-            boundary: scene_boundary(&args.boundary)?,
+            boundary,
             ..SdOptions::default()
         },
         step_tolerance: args.tolerance,
@@ -101,7 +109,8 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
         }
         write_file(path, &text)?;
     }
-    let value = settle_json(&summary, &config, model, integrator, wall_s);
+    let mut value = settle_json(&summary, &config, model, integrator, wall_s);
+    value["estimated_error"] = json!(estimated_error);
     Ok(if args.json {
         value.to_string()
     } else {

@@ -145,8 +145,9 @@ pub struct SettleArgs {
     /// Direction of gravity `x,y,z` (unit force per sphere along it).
     #[arg(long, default_value = "0,-1,0", allow_hyphen_values = true)]
     pub gravity: String,
-    /// Model: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter.
-    #[arg(long, default_value = "sd-fts")]
+    /// Model: auto (the cheapest rung within 1% on the body's resistance, chosen once;
+    /// see docs/physics.md), rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter, mp-l1 .. mp-l4.
+    #[arg(long, default_value = "auto")]
     pub model: String,
     /// Stop window in simulated time (a/u0) [default: 5 of the body's slowest time scales
     /// from the linearised orientation dynamics; 50 where there is none].

@@ -9,10 +9,12 @@
 //! `docs/derivations/multipole.md`), that difference bounds the error of `mp-lK` from above.
 //! The ladder of a body geometry is computed once and cached.
 //!
-//! One body: its ladder rung is the answer (it has been computed already). Several bodies:
-//! `sd-fts-inter` (exact two-sphere lubrication between bodies, far field inside them) when
-//! `e(Z_inter, Z_ref) + estimate <= T` for every body, else the highest rung the bodies'
-//! ladders reached, for the whole scene.
+//! One body in free space: its ladder rung is the answer (it has been computed already).
+//! Several bodies, or a periodic cell (where the multipole rung does not exist): the first
+//! of `sd-fts-inter` (exact two-sphere lubrication between bodies, far field inside them)
+//! and `sd-fts` (lubrication on all pairs: exact for doublets, too high for compact bodies)
+//! with `e(Z_model, Z_ref) + estimate <= T` for every body, else in free space the highest
+//! rung the bodies' ladders reached, for the whole scene (in a cell: an error).
 
 use super::boundary::Boundary;
 use super::model::Model;
@@ -100,27 +102,33 @@ pub fn choose(
             estimated_error: ladders[0].estimated_error,
         });
     }
-    // Several bodies (or a cell, where the multipole rung does not exist): sd-fts-inter
-    // when each body's own error allows it.
-    let mut inter = (0.0_f64, 0);
-    for (b, (offsets, ladder)) in bodies.iter().zip(&ladders).enumerate() {
-        let error = diagonal_error(&alone(offsets, Model::SdFtsInter)?, &ladder.resistance)
-            + ladder.estimated_error;
-        if error > inter.0 {
-            inter = (error, b);
+    // Several bodies (or a cell, where the multipole rung does not exist): the cheaper of
+    // sd-fts-inter and sd-fts whose error allows it on every body.
+    let mut best = (f64::INFINITY, 0);
+    for model in [Model::SdFtsInter, Model::SdFts] {
+        let mut worst = (0.0_f64, 0);
+        for (b, (offsets, ladder)) in bodies.iter().zip(&ladders).enumerate() {
+            let error = diagonal_error(&alone(offsets, model)?, &ladder.resistance)
+                + ladder.estimated_error;
+            if error > worst.0 {
+                worst = (error, b);
+            }
         }
-    }
-    if inter.0 <= tolerance {
-        return Ok(AutoChoice {
-            model: Model::SdFtsInter,
-            estimated_error: inter.0,
-        });
+        if worst.0 <= tolerance {
+            return Ok(AutoChoice {
+                model,
+                estimated_error: worst.0,
+            });
+        }
+        if worst.0 < best.0 {
+            best = worst;
+        }
     }
     if periodic {
         return Err(AutoError::Unreachable {
             tolerance,
-            body: inter.1,
-            best: inter.0,
+            body: best.1,
+            best: best.0,
         });
     }
     let top = ladders

@@ -38,7 +38,7 @@ ENTRY_SPHERE, ENTRY_BODY = 1, 2
 REQUEST_HELLO, REQUEST_MOBILITY = 1, 2
 STATUS_OK, STATUS_ERROR = 0, 3
 ERROR_NONE, ERROR_NON_FINITE = 0, 6
-MODEL_AUTO, MODEL_SD_FTS = 0, 4
+MODEL_AUTO, MODEL_MP_L2 = 0, 7
 
 Vec3 = ctypes.c_double * 3
 
@@ -350,7 +350,13 @@ def mobility_doublet(host, what):
     header = request_header(REQUEST_MOBILITY)
     response, entries = host.call(header, doublet())
     expect_status(response, REQUEST_MOBILITY, header.request_id, STATUS_OK, ERROR_NONE, what)
-    check(response.model == MODEL_SD_FTS, f"{what}: model {response.model}, expected sd-fts ({MODEL_SD_FTS})")
+    # auto on one rigid doublet: the multipole ladder agrees at once (two spheres are exact
+    # at every order), so mp-l2 with an estimate at rounding level.
+    check(response.model == MODEL_MP_L2, f"{what}: model {response.model}, expected mp-l2 ({MODEL_MP_L2})")
+    check(
+        0.0 <= response.estimated_error < 1e-5,
+        f"{what}: estimated_error {response.estimated_error}, expected below 1e-5",
+    )
     layout = [(e.kind, e.id) for e in entries]
     check(
         layout == [(ENTRY_SPHERE, 1), (ENTRY_SPHERE, 2), (ENTRY_BODY, BODY_ID)],

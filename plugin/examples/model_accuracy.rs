@@ -170,7 +170,8 @@ fn main() {
         let last = diagonal_error(rung(Model::MpL3), truth);
         let before = diagonal_error(rung(Model::MpL2), rung(Model::MpL3));
         let rate = last / before;
-        reference_error.push(if rate < 1.0 {
+        // Exact cases (a doublet: every order agrees to rounding) have no rate.
+        reference_error.push(if before > 1e-10 && rate < 1.0 {
             last * rate / (1.0 - rate)
         } else {
             last

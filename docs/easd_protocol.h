@@ -128,11 +128,11 @@ typedef enum easd_error_code {
 
 /** easd_request_header.model, easd_response_header.model */
 typedef enum easd_model {
-    EASD_MODEL_AUTO = 0,         /* service chooses (reported back as the model used) */
+    EASD_MODEL_AUTO = 0,         /* cheapest rung within the header's tolerance (reported back) */
     EASD_MODEL_RPY_FT = 1,       /* Rotne-Prager-Yamakawa F/T mobility, inverted */
     EASD_MODEL_RPY_FTS = 2,      /* F/T/S far-field mobility, inverted */
     EASD_MODEL_SD_FT = 3,        /* Stokesian Dynamics F/T with lubrication */
-    EASD_MODEL_SD_FTS = 4,       /* Stokesian Dynamics F/T/S with lubrication (default) */
+    EASD_MODEL_SD_FTS = 4,       /* Stokesian Dynamics F/T/S with lubrication on all pairs */
     EASD_MODEL_SD_FTS_INTER = 5, /* SD F/T/S, lubrication between bodies only */
     EASD_MODEL_MP_L1 = 6,        /* induced-force multipoles to order 2 + lubrication (free space) */
     EASD_MODEL_MP_L2 = 7,        /* multipoles to order 3 */

@@ -124,7 +124,7 @@ wire_enum! {
         RpyFts = 2,
         /// Stokesian Dynamics F/T with lubrication.
         SdFt = 3,
-        /// Stokesian Dynamics F/T/S with lubrication (the engine's default).
+        /// Stokesian Dynamics F/T/S with lubrication on all pairs.
         SdFts = 4,
         /// Stokesian Dynamics F/T/S with lubrication between bodies only.
         SdFtsInter = 5,

@@ -79,7 +79,9 @@ impl Model {
         }
     }
 
-    /// The default model: `sd-fts`.
+    /// The library's default model, `sd-fts` (what [`SdOptions`](super::SdOptions) starts
+    /// from). The command line and the protocol default to `auto` instead
+    /// ([`choose_auto`](super::choose_auto)), which picks the rung by tolerance.
     pub const DEFAULT: Model = Model::SdFts;
 
     /// The multipole truncation of the far field; the multipole rung is F/T at the sphere

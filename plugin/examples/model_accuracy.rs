@@ -154,6 +154,8 @@ fn main() {
     let mut worst_body: Vec<(f64, String)> = vec![(0.0, String::new()); cases.len()];
     // mp-l4's own error, extrapolated from its last two steps (geometric convergence).
     let mut reference_error = Vec::new();
+    // The convergence rate of the ladder, |l4 - l3| / |l3 - l2|, per body.
+    let mut rates = Vec::new();
     for (family, name, p) in &bodies {
         let results: Vec<(DMatrix<f64>, f64)> =
             cases.iter().map(|(_, m, c)| evaluate(p, *m, *c)).collect();
@@ -170,6 +172,9 @@ fn main() {
         let last = diagonal_error(rung(Model::MpL3), truth);
         let before = diagonal_error(rung(Model::MpL2), rung(Model::MpL3));
         let rate = last / before;
+        if before > 1e-10 {
+            rates.push(rate);
+        }
         // Exact cases (a doublet: every order agrees to rounding) have no rate.
         reference_error.push(if before > 1e-10 && rate < 1.0 {
             last * rate / (1.0 - rate)
@@ -252,5 +257,12 @@ fn main() {
         "\nmp-l4's own error, extrapolated from its last two steps (|l4 - l3| q/(1 - q), q = |l4 - l3|/|l3 - l2|): median {:.1e}, worst {:.1e}",
         median(reference_error.clone()),
         reference_error.iter().copied().fold(0.0, f64::max)
+    );
+    println!(
+        "convergence rate |l4 - l3| / |l3 - l2| over the {} bodies that are not exact at every order: median {:.2}, from {:.2} to {:.2}",
+        rates.len(),
+        median(rates.clone()),
+        rates.iter().copied().fold(f64::INFINITY, f64::min),
+        rates.iter().copied().fold(0.0, f64::max)
     );
 }

@@ -5,7 +5,7 @@
 //! entry, `e(A, B) = max_i |A_ii - B_ii| / B_ii`. Each body alone climbs the multipole ladder
 //! `mp-l1, mp-l2, ...` until two successive orders agree, `e(Z_K, Z_K-1) <= T`; `mp-lK` is
 //! then that body's reference and `e(Z_K, Z_K-1)` its estimated error. Because the orders
-//! converge geometrically (each step 0.16 to 0.5 of the one before, measured in
+//! converge geometrically (each step 0.07 to 0.5 of the one before, median 0.19, measured in
 //! `docs/derivations/multipole.md`), that difference bounds the error of `mp-lK` from above.
 //! The ladder of a body geometry is computed once and cached.
 //!

@@ -29,6 +29,9 @@ pub(super) fn model_for(
             ErrorCode::ModelFailure,
             error.to_string(),
         )),
+        Err(error @ AutoError::TooLarge { .. }) => {
+            Err(ProtocolError::new(ErrorCode::TooLarge, error.to_string()))
+        }
     }
 }
 

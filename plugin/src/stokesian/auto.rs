@@ -33,6 +33,11 @@ const LADDER: [Model; 4] = [Model::MpL1, Model::MpL2, Model::MpL3, Model::MpL4];
 /// Ladders kept in the cache (body geometries); older entries are dropped beyond it.
 const CACHE_ENTRIES: usize = 256;
 
+/// Largest Galerkin matrix the ladder climbs to (1 GiB: `mp-l3` to 160 spheres, `mp-l4`
+/// to 110), so that `auto` costs seconds, not minutes; a larger body stops at the last
+/// rung that fits and is refused if that rung's estimate is above the tolerance.
+const LADDER_BYTES: usize = 1 << 30;
+
 /// What `auto` chose for a scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AutoChoice {
@@ -58,6 +63,22 @@ pub enum AutoError {
         body: usize,
         /// The best estimate reached.
         best: f64,
+    },
+    /// The body is too large for the ladder to certify the tolerance within its budget.
+    #[error("body {body} ({spheres} spheres) is too large for auto to reach tolerance {tolerance:e} (the last rung within {budget_gib} GiB, {model}, is estimated at {best:.2e}); name a model")]
+    TooLarge {
+        /// The index of the body.
+        body: usize,
+        /// Its spheres.
+        spheres: usize,
+        /// The tolerance asked for.
+        tolerance: f64,
+        /// The highest rung that fits.
+        model: Model,
+        /// Its estimate (infinite when not even `mp-l2` fits).
+        best: f64,
+        /// The budget, GiB.
+        budget_gib: usize,
     },
     /// A model failed.
     #[error(transparent)]
@@ -186,7 +207,19 @@ fn ladder(offsets: &[Vector3<f64>], tolerance: f64, body: usize) -> Result<Ladde
     }
     let mut below = alone(offsets, LADDER[0])?;
     let mut result = None;
+    let mut reached = (LADDER[0], f64::INFINITY);
     for &model in &LADDER[1..] {
+        let order = model.multipole_order().expect("a multipole rung");
+        if crate::multipole::galerkin_bytes(offsets.len(), order) > LADDER_BYTES {
+            return Err(AutoError::TooLarge {
+                body,
+                spheres: offsets.len(),
+                tolerance,
+                model: reached.0,
+                best: reached.1,
+                budget_gib: LADDER_BYTES >> 30,
+            });
+        }
         let resistance = alone(offsets, model)?;
         let estimated_error = diagonal_error(&below, &resistance);
         if estimated_error <= tolerance {
@@ -197,6 +230,7 @@ fn ladder(offsets: &[Vector3<f64>], tolerance: f64, body: usize) -> Result<Ladde
             });
             break;
         }
+        reached = (model, estimated_error);
         if model == Model::MpL4 {
             return Err(AutoError::Unreachable {
                 tolerance,

@@ -5,7 +5,8 @@
 //!
 //! Stages: [`geometry`] (spheres and bodies) -> [`mobility`] (far field) and
 //! [`lubrication`] (exact two-sphere near field) -> [`stokesian`] (the SD resistance and
-//! its problems) with [`rigid`] (the rigid-body map); [`characterize`] measures aggregates;
+//! its problems) with [`rigid`] (the rigid-body map); [`multipole`] is the converged
+//! rung (induced-force multipoles with the two-sphere correction) that `auto` climbs; [`characterize`] measures aggregates;
 //! [`cli`] is the `easd` command line and [`service`] the
 //! co-simulation service.
 

@@ -10,8 +10,9 @@
 
 use super::basis::{self_coefficients, size, Kind};
 use super::rotation::{rotation_to, HarmonicRotation, HarmonicTable};
-use super::tables::COAXIAL;
+use super::tables::{COAXIAL, MAX_ORDER};
 use nalgebra::Vector3;
+use std::sync::OnceLock;
 
 /// The coaxial block at centre distance `r` (source at `r z`, receiver at the origin),
 /// row-major `K x K`, `K = size(order)`.
@@ -28,8 +29,14 @@ pub fn coaxial_block(order: usize, r: f64, out: &mut [f64]) {
 }
 
 /// The self block of one sphere, row-major `K x K`: per degree and `m`, the 2x2
-/// radial/poloidal block and the toroidal eigenvalue of [`self_coefficients`].
-pub fn self_block(order: usize) -> Vec<f64> {
+/// radial/poloidal block and the toroidal eigenvalue of [`self_coefficients`]. Made once
+/// per order (every pair correction needs it).
+pub fn self_block(order: usize) -> &'static [f64] {
+    static BLOCKS: [OnceLock<Vec<f64>>; MAX_ORDER + 1] = [const { OnceLock::new() }; MAX_ORDER + 1];
+    BLOCKS[order].get_or_init(|| build_self_block(order))
+}
+
+fn build_self_block(order: usize) -> Vec<f64> {
     let k = size(order);
     let mut out = vec![0.0; k * k];
     for l in 1..=order {

@@ -60,9 +60,11 @@ impl MultipoleFarField {
             for (i, row) in rows {
                 for j in 0..i {
                     let block = &row[j * k * k..(j + 1) * k * k];
-                    for a in 0..k {
-                        for b in 0..k {
-                            lower[(i * k + a, j * k + b)] = block[a * k + b];
+                    // Column by column: faer's storage is column-major.
+                    for b in 0..k {
+                        let column = &mut lower.col_as_slice_mut(j * k + b)[i * k..(i + 1) * k];
+                        for (a, entry) in column.iter_mut().enumerate() {
+                            *entry = block[a * k + b];
                         }
                     }
                 }

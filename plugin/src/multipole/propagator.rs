@@ -55,11 +55,25 @@ fn build_self_block(order: usize) -> Vec<f64> {
     out
 }
 
-/// Reusable buffers and the quadrature table for pair blocks of one order.
+/// One non-zero coaxial entry of an order, with the rotation block of its column:
+/// `M_coax[row][offset + mu] = c0 R^-p + c2 R^-(p+2)`, degree `l`.
+#[derive(Debug, Clone, Copy)]
+struct CoaxialEntry {
+    row: usize,
+    offset: usize,
+    mu: usize,
+    l: usize,
+    p: i32,
+    c0: f64,
+    c2: f64,
+}
+
+/// Reusable buffers, the quadrature table and the coaxial entries for pair blocks of one
+/// order.
 pub struct PairBlocks {
     order: usize,
     table: HarmonicTable,
-    coaxial: Vec<f64>,
+    entries: Vec<CoaxialEntry>,
     half: Vec<f64>,
 }
 
@@ -67,10 +81,29 @@ impl PairBlocks {
     /// Buffers for multipole order `order`.
     pub fn new(order: usize) -> Self {
         let k = size(order);
+        let block_of: Vec<(usize, usize)> = blocks(order)
+            .flat_map(|(l, offset)| (0..2 * l + 1).map(move |_| (l, offset)))
+            .collect();
+        let entries = COAXIAL
+            .iter()
+            .filter(|e| usize::from(e.0) < k && usize::from(e.1) < k)
+            .map(|&(row, col, p, c0, c2)| {
+                let (l, offset) = block_of[usize::from(col)];
+                CoaxialEntry {
+                    row: usize::from(row),
+                    offset,
+                    mu: usize::from(col) - offset,
+                    l,
+                    p: i32::from(p),
+                    c0,
+                    c2,
+                }
+            })
+            .collect();
         Self {
             order,
             table: HarmonicTable::new(order),
-            coaxial: vec![0.0; k * k],
+            entries,
             half: vec![0.0; k * k],
         }
     }
@@ -81,18 +114,17 @@ impl PairBlocks {
         let order = self.order;
         let k = size(order);
         let r = d.norm();
-        coaxial_block(order, r, &mut self.coaxial);
         let rotation = HarmonicRotation::new(&rotation_to(&(d / r)), &self.table);
-        // half = M_coax D^T, then out = D half; D is block-diagonal over (l, kind).
-        for (l, offset) in blocks(order) {
-            let width = 2 * l + 1;
-            let dl = rotation.block(l);
-            for row in 0..k {
-                let src = &self.coaxial[row * k + offset..row * k + offset + width];
-                let dst = &mut self.half[row * k + offset..row * k + offset + width];
-                for (j, value) in dst.iter_mut().enumerate() {
-                    *value = (0..width).map(|mu| src[mu] * dl[j * width + mu]).sum();
-                }
+        // half = M_coax D^T from the sparse coaxial entries, then out = D half; D is
+        // block-diagonal over (l, kind).
+        self.half.fill(0.0);
+        for e in &self.entries {
+            let value = r.powi(-e.p) * (e.c0 + e.c2 / (r * r));
+            let width = 2 * e.l + 1;
+            let dl = rotation.block(e.l);
+            let dst = &mut self.half[e.row * k + e.offset..e.row * k + e.offset + width];
+            for (j, slot) in dst.iter_mut().enumerate() {
+                *slot += value * dl[j * width + e.mu];
             }
         }
         for (l, offset) in blocks(order) {

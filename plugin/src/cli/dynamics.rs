@@ -331,10 +331,20 @@ fn event_json(e: &ContactEvent) -> Value {
 
 pub(super) fn collide_command(args: &CollideArgs) -> Result<String, CliError> {
     let integrator: Integrator = args.integrator.parse()?;
-    let model: Model = args.model.parse()?;
     check_every(args.every)?;
     let trimers = trimer_scene(args)?;
     let mut scene = trimers.build()?;
+    // `auto`: chosen once for the two trimers (their geometry does not change).
+    let model: Model = if args.model == "auto" {
+        choose_auto(
+            &scene.configuration()?,
+            &crate::stokesian::Boundary::Free,
+            DEFAULT_TOLERANCE,
+        )?
+        .model
+    } else {
+        args.model.parse()?
+    };
     let options = AdvanceOptions {
         integrator,
         dt: args.dt,

@@ -81,7 +81,9 @@ pub struct CollideArgs {
     /// Local error tolerance of bs32 (sphere displacement per step, units of a).
     #[arg(long, default_value_t = 1e-6)]
     pub tolerance: f64,
-    /// Model: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter.
+    /// Model: sd-fts (the thesis' method, the default here so that the encounters compare
+    /// with its figures), auto (the cheapest rung within 1% for the trimers), rpy-ft,
+    /// rpy-fts, sd-ft, sd-fts-inter, mp-l1 .. mp-l4.
     #[arg(long, default_value = "sd-fts")]
     pub model: String,
     /// Contact distance (surface gap), units of a.

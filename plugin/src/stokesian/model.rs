@@ -134,7 +134,7 @@ impl fmt::Display for Model {
 
 /// An unknown model name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown model {0:?}; known models: rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter, mp-l1, mp-l2, mp-l3, mp-l4")]
+#[error("unknown model {0:?}; known models: auto, rpy-ft, rpy-fts, sd-ft, sd-fts, sd-fts-inter, mp-l1, mp-l2, mp-l3, mp-l4")]
 pub struct UnknownModel(pub String);
 
 impl FromStr for Model {

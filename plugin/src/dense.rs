@@ -1,7 +1,50 @@
-//! Small dense kernels for the per-pair work of the near field, where a general library's
-//! set-up cost exceeds the arithmetic (a 22x22 inverse is about 5 000 flops).
+//! Dense kernels: the in-place Cholesky factorisation of the large far-field matrices
+//! (faer), and small kernels for the per-pair work of the near field, where a general
+//! library's set-up cost exceeds the arithmetic (a 22x22 inverse is about 5 000 flops).
 
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
+use faer::linalg::cholesky::llt::solve::solve_in_place_with_conj;
+use faer::{get_global_parallelism, Conj, Mat, MatMut};
 use nalgebra::SMatrix;
+
+/// The Cholesky factor `L` of a symmetric positive definite matrix, `A = L L^T`, computed
+/// in place (faer, parallel); `A^-1` is applied by two triangular solves and never formed.
+pub struct DenseCholesky {
+    lower: Mat<f64>,
+}
+
+impl DenseCholesky {
+    /// Factors `lower` (only its lower triangle is read). Fails with the index of the first
+    /// non-positive pivot.
+    pub fn factor(mut lower: Mat<f64>) -> Result<Self, usize> {
+        let n = lower.nrows();
+        let par = get_global_parallelism();
+        let mut buffer =
+            MemBuffer::new(cholesky_in_place_scratch::<f64>(n, par, Default::default()));
+        cholesky_in_place(
+            lower.as_mut(),
+            Default::default(),
+            par,
+            MemStack::new(&mut buffer),
+            Default::default(),
+        )
+        .map_err(|LltError::NonPositivePivot { index }| index)?;
+        Ok(Self { lower })
+    }
+
+    /// Overwrites `rhs` (columns) with `A^-1 rhs`.
+    pub fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        let mut buffer = MemBuffer::new(faer::dyn_stack::StackReq::EMPTY);
+        solve_in_place_with_conj(
+            self.lower.as_ref(),
+            Conj::No,
+            rhs,
+            get_global_parallelism(),
+            MemStack::new(&mut buffer),
+        );
+    }
+}
 
 /// Inverse of a small symmetric positive definite matrix by Cholesky: `A = L L^T`,
 /// `A^-1 = L^-T L^-1` (Golub & Van Loan, *Matrix Computations*, alg. 4.2.1). Reads the

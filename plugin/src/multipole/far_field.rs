@@ -1,12 +1,12 @@
 //! The far field of the multipole rung: the Galerkin matrix of all spheres (lower
-//! triangle), factored once (dense Cholesky, as [`crate::stokesian::FarField`]), and the
+//! triangle), factored once ([`crate::dense::DenseCholesky`], as the other rungs' far field), and the
 //! sphere-level F/T friction it implies, `Z = C^T M^-1 C`, applied without forming it:
 //! `C` maps a sphere's `(U, Omega)` to the projections `<psi, U + Omega x n>` and, by the
 //! same numbers, a density to its force and torque ([`super::basis::rigid_coupling`]).
 
 use super::basis::{rigid_coupling, size};
 use super::propagator::{self_block, PairBlocks};
-use crate::stokesian::FarField;
+use crate::dense::DenseCholesky;
 use crate::tensor::FT_DOF;
 use faer::{Mat, MatMut};
 use nalgebra::Vector3;
@@ -16,7 +16,7 @@ use rayon::prelude::*;
 pub struct MultipoleFarField {
     order: usize,
     spheres: usize,
-    factor: FarField,
+    factor: DenseCholesky,
 }
 
 /// Bytes of the dense Galerkin matrix of `spheres` spheres at `order`.
@@ -73,7 +73,7 @@ impl MultipoleFarField {
         Ok(Self {
             order,
             spheres: n,
-            factor: FarField::factor(lower)?,
+            factor: DenseCholesky::factor(lower)?,
         })
     }
 

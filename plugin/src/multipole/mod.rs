@@ -8,7 +8,7 @@
 //! (a Galerkin method, equivalent to truncating the multipole expansions of the induced
 //! forces and the incident flows at order `L`), and the F/T friction of the spheres is
 //! `Z_L = C^T M^-1 C` ([`MultipoleFarField`]). The near field that the truncation misses is
-//! added pairwise: `Z = Z_L + sum_pairs (Z_exact - Z_L)(pair)` ([`pair_correction`]), so
+//! added pairwise: `Z = Z_L + sum_pairs (Z_exact - Z_L)(pair)` ([`crate::stokesian::pair_correction`]), so
 //! two spheres are exact at every order.
 //!
 //! Names: `mp-lK` is HYDROLIB's `l_max = K` (Hinsen, Comput. Phys. Commun. 88, 327
@@ -28,7 +28,7 @@ mod tests;
 
 pub use basis::size as unknowns_per_sphere;
 pub use far_field::{galerkin_bytes, MultipoleFarField};
-pub use pair::{pair_correction, two_sphere_friction};
+pub use pair::two_sphere_friction;
 pub use tables::MAX_ORDER;
 
 /// Centre-distance cutoff (units of `a`) of the rung's lubrication correction at order

@@ -1,6 +1,7 @@
-//! Two spheres at multipole order `L`, and the lubrication correction of the rung:
-//! `Z_exact(pair) - Z_L(pair)` (Cichocki et al. 1994, section IV), so that every pair
-//! alone is exact at every order and the correction shrinks as `L` grows.
+//! Two spheres at multipole order `L`: `Z_L(pair)`, which the rung's lubrication correction
+//! `Z_exact(pair) - Z_L(pair)` (Cichocki et al. 1994, section IV;
+//! [`crate::stokesian::pair_correction`] with `PairFarField::Multipole`) subtracts, so that
+//! every pair alone is exact at every order and the correction shrinks as `L` grows.
 //!
 //! In the coaxial frame (sphere 2 at `R z`) the two-sphere Galerkin matrix splits into
 //! classes that do not couple: `|m|` and the mirror parity in the `x z` plane (`A`, `B`
@@ -12,7 +13,6 @@
 use super::basis::{index, rigid_coupling, size, Kind};
 use super::propagator::{coaxial_block, self_block};
 use super::rotation::rotation_to;
-use crate::lubrication::pair_resistance;
 use nalgebra::{DMatrix, SMatrix, Vector3};
 
 /// F/T friction of two spheres at `[0, d]` (12 x 12, `[F1, T1, F2, T2]` from
@@ -92,20 +92,4 @@ pub fn two_sphere_friction(order: usize, d: &Vector3<f64>) -> SMatrix<f64, 12, 1
         }
     });
     q12 * z * q12.transpose()
-}
-
-/// The rung's correction for spheres at `[0, d]`: the exact two-sphere F/T resistance
-/// (at `d` stretched to surface gap `min_gap` when closer, as for Stokesian Dynamics)
-/// minus [`two_sphere_friction`] at `d`.
-pub fn pair_correction(order: usize, d: &Vector3<f64>, min_gap: f64) -> DMatrix<f64> {
-    let r = d.norm();
-    let d_eval = if r - 2.0 < min_gap {
-        d * ((2.0 + min_gap) / r)
-    } else {
-        *d
-    };
-    let exact = pair_resistance(&d_eval);
-    let multipole = two_sphere_friction(order, d);
-    let slot = |a: usize| 11 * (a / 6) + a % 6;
-    DMatrix::from_fn(12, 12, |a, b| exact[(slot(a), slot(b))] - multipole[(a, b)])
 }

@@ -4,6 +4,7 @@ use super::basis::{rigid_coupling, size};
 use super::propagator::PairBlocks;
 use super::*;
 use crate::mobility::pair_mobility_ft;
+use crate::stokesian::{pair_correction, PairFarField};
 use faer::Mat;
 use nalgebra::{SMatrix, Vector3};
 use std::f64::consts::PI;
@@ -96,7 +97,11 @@ fn two_sphere_friction_converges_to_the_exact_functions_with_the_order() {
     // L = 5); the test asks for a factor 4 per order.
     let d = Vector3::new(0.0, 3.0, 0.0);
     let errors: Vec<f64> = (1..=MAX_ORDER)
-        .map(|order| pair_correction(order, &d, 0.0).abs().max())
+        .map(|order| {
+            pair_correction(&d, 0.0, PairFarField::Multipole(order))
+                .abs()
+                .max()
+        })
         .collect();
     for pair in errors.windows(2) {
         assert!(pair[1] < 0.25 * pair[0], "{errors:?}");
@@ -110,7 +115,9 @@ fn beyond_the_lubrication_cutoff_the_correction_is_below_one_millionth() {
         let r = lubrication_cutoff(order);
         for distance in [r, 1.5 * r] {
             let d = Vector3::new(0.6, -0.48, 0.64) * distance;
-            let tail = pair_correction(order, &d, 0.0).abs().max();
+            let tail = pair_correction(&d, 0.0, PairFarField::Multipole(order))
+                .abs()
+                .max();
             assert!(tail < 1e-6, "L {order} at {distance}: {tail:e}");
         }
     }

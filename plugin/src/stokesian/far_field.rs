@@ -2,16 +2,14 @@
 //! (dense Cholesky, faer), and applied as `M^-1` by two triangular solves. The explicit
 //! inverse is never formed; only the lower triangle of `M` is assembled.
 
+use crate::dense::DenseCholesky;
 use crate::mobility::{grand_mobility_lower, Truncation};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
-use faer::linalg::cholesky::llt::solve::solve_in_place_with_conj;
-use faer::{get_global_parallelism, Conj, Mat, MatMut};
+use faer::{Mat, MatMut};
 use nalgebra::Vector3;
 
 /// The Cholesky factor of the grand mobility.
 pub struct FarField {
-    lower: Mat<f64>,
+    factor: DenseCholesky,
 }
 
 impl FarField {
@@ -23,32 +21,15 @@ impl FarField {
 
     /// Factors a grand mobility given as a matrix (its lower triangle is read), e.g. the
     /// periodic one of [`crate::periodic::EwaldSum::dense_ft`].
-    pub fn factor(mut lower: Mat<f64>) -> Result<Self, usize> {
-        let n = lower.nrows();
-        let par = get_global_parallelism();
-        let mut buffer =
-            MemBuffer::new(cholesky_in_place_scratch::<f64>(n, par, Default::default()));
-        cholesky_in_place(
-            lower.as_mut(),
-            Default::default(),
-            par,
-            MemStack::new(&mut buffer),
-            Default::default(),
-        )
-        .map_err(|LltError::NonPositivePivot { index }| index)?;
-        Ok(Self { lower })
+    pub fn factor(lower: Mat<f64>) -> Result<Self, usize> {
+        Ok(Self {
+            factor: DenseCholesky::factor(lower)?,
+        })
     }
 
     /// Overwrites `rhs` (columns of grand velocities) with `M^-1 rhs`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
-        let mut buffer = MemBuffer::new(faer::dyn_stack::StackReq::EMPTY);
-        solve_in_place_with_conj(
-            self.lower.as_ref(),
-            Conj::No,
-            rhs,
-            get_global_parallelism(),
-            MemStack::new(&mut buffer),
-        );
+        self.factor.solve_in_place(rhs);
     }
 }
 

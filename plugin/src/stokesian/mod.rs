@@ -23,7 +23,7 @@ pub use iterative::{
 };
 pub use model::{Lubrication, Model, UnknownModel};
 pub use near_field::{
-    near_field_corrections_at, pair_correction, NearFieldOptions, PairCorrection, FTS_CUTOFF,
-    FT_CUTOFF,
+    near_field_corrections_at, pair_correction, NearFieldOptions, PairCorrection, PairFarField,
+    FTS_CUTOFF, FT_CUTOFF,
 };
 pub use system::{SdError, SdOptions, SphereLoads, StokesianSystem, MAX_DENSE_BYTES};

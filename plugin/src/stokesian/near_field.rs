@@ -65,9 +65,32 @@ pub struct PairCorrection {
     pub block: DMatrix<f64>,
 }
 
-/// `R2B(d_eval) - R2B_inf(d)` for spheres at `x1` and `x2 = x1 + d`, where `d_eval` is `d`
-/// stretched to surface gap `min_gap` if the spheres are closer (`min_gap = 0`: no stretch).
-pub fn pair_correction(d: &Vector3<f64>, min_gap: f64, truncation: Truncation) -> DMatrix<f64> {
+/// What the far field already holds for a pair alone, which the near field replaces by the
+/// exact two-sphere resistance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PairFarField {
+    /// `R2B_inf`, the inverted two-sphere grand mobility of the `rpy`/`sd` models.
+    Grand(Truncation),
+    /// `Z_L`, the two-sphere F/T friction of the multipole rung at order `L`
+    /// ([`crate::multipole::two_sphere_friction`]).
+    Multipole(usize),
+}
+
+impl From<Truncation> for PairFarField {
+    fn from(truncation: Truncation) -> Self {
+        PairFarField::Grand(truncation)
+    }
+}
+
+/// `R2B(d_eval) - far(d)` for spheres at `x1` and `x2 = x1 + d`, where `d_eval` is `d`
+/// stretched to surface gap `min_gap` if the spheres are closer (`min_gap = 0`: no stretch)
+/// and `far` the pair's far-field resistance (`R2B_inf` for SD, `Z_L` for the multipole
+/// rung, whose correction is F/T, 12 x 12).
+pub fn pair_correction(
+    d: &Vector3<f64>,
+    min_gap: f64,
+    far: impl Into<PairFarField>,
+) -> DMatrix<f64> {
     let r = d.norm();
     let d_eval = if r - 2.0 < min_gap {
         d * ((2.0 + min_gap) / r)
@@ -75,6 +98,14 @@ pub fn pair_correction(d: &Vector3<f64>, min_gap: f64, truncation: Truncation) -
         *d
     };
     let exact = pair_resistance(&d_eval);
+    let truncation = match far.into() {
+        PairFarField::Grand(truncation) => truncation,
+        PairFarField::Multipole(order) => {
+            let multipole = crate::multipole::two_sphere_friction(order, d);
+            let slot = |a: usize| 11 * (a / 6) + a % 6;
+            return DMatrix::from_fn(12, 12, |a, b| exact[(slot(a), slot(b))] - multipole[(a, b)]);
+        }
+    };
     let dof = truncation.dof();
     // Generalised indices of the kept unknowns inside the 22x22 F/T/S pair matrix.
     let keep: Vec<usize> = (0..2)
@@ -120,13 +151,13 @@ pub fn near_field_corrections(
     pairs: &[(usize, usize)],
     same_body: impl Fn(usize, usize) -> bool + Sync,
     options: &NearFieldOptions,
-    truncation: Truncation,
+    far: impl Into<PairFarField>,
 ) -> Vec<PairCorrection> {
     let pairs: Vec<_> = pairs
         .iter()
         .map(|&(i, j)| (i, j, positions[j] - positions[i], same_body(i, j)))
         .collect();
-    near_field_corrections_at(&pairs, options, truncation)
+    near_field_corrections_at(&pairs, options, far)
 }
 
 /// As `near_field_corrections` for pairs `(i, j, d, same_body)` given with their
@@ -136,8 +167,9 @@ pub fn near_field_corrections(
 pub fn near_field_corrections_at(
     pairs: &[(usize, usize, Vector3<f64>, bool)],
     options: &NearFieldOptions,
-    truncation: Truncation,
+    far: impl Into<PairFarField>,
 ) -> Vec<PairCorrection> {
+    let far = far.into();
     pairs
         .par_iter()
         .map(|&(i, j, d, same_body)| {
@@ -149,7 +181,7 @@ pub fn near_field_corrections_at(
             PairCorrection {
                 i,
                 j,
-                block: pair_correction(&d, min_gap, truncation),
+                block: pair_correction(&d, min_gap, far),
             }
         })
         .collect()

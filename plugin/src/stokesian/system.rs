@@ -13,6 +13,7 @@ use super::far_field::FarField;
 use super::model::{Lubrication, Model};
 use super::near_field::{
     near_field_corrections, near_field_corrections_at, NearFieldOptions, PairCorrection,
+    PairFarField,
 };
 use crate::geometry::{Configuration, GeometryError};
 use crate::multipole::{galerkin_bytes, MultipoleFarField};
@@ -21,7 +22,6 @@ use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
 use faer::Mat;
 use nalgebra::{DMatrix, DVector, Vector3};
-use rayon::prelude::*;
 
 /// What a Stokesian Dynamics evaluation needs besides the geometry.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -169,23 +169,13 @@ impl StokesianSystem {
                     .near_field
                     .cutoff
                     .unwrap_or(crate::multipole::lubrication_cutoff(order));
-                let near_field = config
-                    .pairs_within(cutoff)
-                    .into_par_iter()
-                    .map(|(i, j)| {
-                        let min_gap = if same_body(i, j) {
-                            options.near_field.intra_body_min_gap
-                        } else {
-                            0.0
-                        };
-                        let d = positions[j] - positions[i];
-                        PairCorrection {
-                            i,
-                            j,
-                            block: crate::multipole::pair_correction(order, &d, min_gap),
-                        }
-                    })
-                    .collect();
+                let near_field = near_field_corrections(
+                    positions,
+                    &config.pairs_within(cutoff),
+                    same_body,
+                    &options.near_field,
+                    PairFarField::Multipole(order),
+                );
                 (rigid, far_field, near_field, None, Vec::new())
             }
             Boundary::Periodic { .. } if model.multipole_order().is_some() => {

@@ -127,7 +127,8 @@ pub struct SpectralEwald {
 
 /// Grid indices and 1-D window values of one sphere along one axis.
 struct Stencil {
-    start: i64,
+    /// Grid index of every window point along the axis, wrapped into the grid.
+    indices: Vec<usize>,
     weights: Vec<f64>,
 }
 
@@ -160,7 +161,10 @@ impl SpectralEwald {
                 norm * (-a * d * d).exp()
             })
             .collect();
-        Stencil { start, weights }
+        let indices = (0..p)
+            .map(|q| (start + q as i64).rem_euclid(m as i64) as usize)
+            .collect();
+        Stencil { indices, weights }
     }
 
     fn stencils(&self, x: &Vector3<f64>) -> [Stencil; 3] {
@@ -170,15 +174,12 @@ impl SpectralEwald {
 
     /// Visits the window points of a sphere: `(grid index, weight)`.
     fn for_window(&self, s: &[Stencil; 3], mut visit: impl FnMut(usize, f64)) {
-        let [m0, m1, m2] = self.params.grid.map(|m| m as i64);
-        for (a, wa) in s[0].weights.iter().enumerate() {
-            let i = (s[0].start + a as i64).rem_euclid(m0);
-            for (b, wb) in s[1].weights.iter().enumerate() {
-                let j = (s[1].start + b as i64).rem_euclid(m1);
+        let [_, m1, m2] = self.params.grid;
+        for (i, wa) in s[0].indices.iter().zip(&s[0].weights) {
+            for (j, wb) in s[1].indices.iter().zip(&s[1].weights) {
                 let wab = wa * wb;
-                let row = ((i * m1 + j) * m2) as usize;
-                for (c, wc) in s[2].weights.iter().enumerate() {
-                    let k = (s[2].start + c as i64).rem_euclid(m2) as usize;
+                let row = (i * m1 + j) * m2;
+                for (k, wc) in s[2].indices.iter().zip(&s[2].weights) {
                     visit(row + k, wab * wc);
                 }
             }
@@ -197,8 +198,7 @@ impl SpectralEwald {
         let mut order: Vec<usize> = (0..positions.len()).collect();
         order.sort_by_key(|&j| {
             let s = &stencils[j];
-            let c = |a: usize| s[a].start.rem_euclid(self.params.grid[a] as i64) as usize;
-            (c(0) * m1 + c(1)) * m2 + c(2)
+            (s[0].indices[0] * m1 + s[1].indices[0]) * m2 + s[2].indices[0]
         });
         // Spread: one grid per component, in parallel over components.
         let mut grids: Vec<Vec<f64>> = (0..FT_DOF)

@@ -2,7 +2,7 @@
 //! the errors that end a call.
 
 use crate::geometry::GeometryError;
-use crate::stokesian::SdError;
+use crate::stokesian::{IterativeSdError, SdError};
 
 /// What became of a contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,6 +72,10 @@ pub enum DynamicsError {
     /// The hydrodynamics failed, e.g. the body resistance is not positive definite.
     #[error(transparent)]
     Sd(#[from] SdError),
+    /// The matrix-free periodic solve of a large scene failed (GMRES did not converge, too
+    /// many lubricated pairs, a singular preconditioner block).
+    #[error(transparent)]
+    Iterative(#[from] IterativeSdError),
     /// A velocity became non-finite (an unstable step or a degenerate resistance).
     #[error("non-finite body velocities at t = {t}")]
     NotFinite {

@@ -18,7 +18,12 @@ use super::options::BodyCoupling;
 use super::report::DynamicsError;
 use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
-use crate::stokesian::{Boundary, SdError, SdOptions, StokesianSystem};
+use crate::mobility::Truncation;
+use crate::periodic::GmresOptions;
+use crate::stokesian::{
+    Boundary, IterativeSd, IterativeSdOptions, SdError, SdOptions, StokesianSystem,
+    GMRES_TOLERANCE, ITERATIVE_FROM_SPHERES,
+};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 /// The rung-1 mobility of a one-body scene, with what it was computed for.
@@ -126,11 +131,24 @@ pub(crate) fn twists_at(
     }
 }
 
+/// Body velocities by the whole scene's mobility problem `R_body xi = [F, T]`, with the
+/// normal contact forces of bounced pairs (see [`constraint_correction`]).
 pub(super) fn full_twists(
     scene: &Scene,
     poses: &[Pose],
     sd: &SdOptions,
     contact_distance: f64,
+) -> Result<Vec<Twist>, DynamicsError> {
+    full_twists_from(scene, poses, sd, contact_distance, ITERATIVE_FROM_SPHERES)
+}
+
+/// [`full_twists`], solved matrix-free in a periodic cell from `iterative_from` spheres.
+fn full_twists_from(
+    scene: &Scene,
+    poses: &[Pose],
+    sd: &SdOptions,
+    contact_distance: f64,
+    iterative_from: usize,
 ) -> Result<Vec<Twist>, DynamicsError> {
     let mut positions = Vec::with_capacity(scene.n_spheres());
     let mut labels = Vec::with_capacity(scene.n_spheres());
@@ -146,14 +164,11 @@ pub(super) fn full_twists(
         let torque_c = body.torque + (pose.x - c).cross(&force);
         external.extend(force.iter().chain(torque_c.iter()));
     }
-    let resistance = StokesianSystem::new(&config, sd)?.body_resistance();
-    let cholesky = resistance
-        .cholesky()
-        .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
-    let mut xi = cholesky.solve(&DVector::from_vec(external));
+    let mobility = SceneMobility::new(&config, sd, iterative_from)?;
+    let mut xi = mobility.solve(&DVector::from_vec(external))?;
     let rows = contact_rows(scene, &config, &centroids, contact_distance, sd);
     if !rows.is_empty() {
-        xi += constraint_correction(&cholesky, &xi, &rows);
+        xi += constraint_correction(&mobility, &xi, &rows)?;
     }
     Ok(xi
         .as_slice()
@@ -169,6 +184,62 @@ pub(super) fn full_twists(
             }
         })
         .collect())
+}
+
+/// The whole scene's body mobility `R_body^-1`, applied to loads `[F, T]` per body.
+enum SceneMobility {
+    /// The Cholesky factor of the dense body resistance.
+    Dense(nalgebra::Cholesky<f64, nalgebra::Dyn>),
+    /// A periodic scene of [`ITERATIVE_FROM_SPHERES`] spheres or more with an F/T model:
+    /// the matrix-free solve (PME far field, sparse lubrication, GMRES to
+    /// [`GMRES_TOLERANCE`]), which needs memory and time per product linear in `N` (times
+    /// `log N`) where the dense solve needs `N^2` and `N^3`.
+    Iterative(Box<IterativeSd>),
+}
+
+impl SceneMobility {
+    /// The mobility of `config`, matrix-free in a periodic cell (F/T models) from
+    /// `iterative_from` spheres.
+    fn new(
+        config: &Configuration,
+        sd: &SdOptions,
+        iterative_from: usize,
+    ) -> Result<Self, DynamicsError> {
+        if let (Boundary::Periodic { cell, tolerance }, Truncation::Ft, true) = (
+            sd.boundary,
+            sd.model.truncation(),
+            config.len() >= iterative_from,
+        ) {
+            let options = IterativeSdOptions {
+                model: sd.model,
+                near_field: sd.near_field,
+                ewald_tolerance: tolerance,
+                solver: GmresOptions {
+                    tolerance: GMRES_TOLERANCE,
+                    ..GmresOptions::default()
+                },
+                ..IterativeSdOptions::default()
+            };
+            let solve = IterativeSd::new(config, cell, &options)?;
+            return Ok(Self::Iterative(Box::new(solve)));
+        }
+        let resistance = StokesianSystem::new(config, sd)?.body_resistance();
+        let cholesky = resistance
+            .cholesky()
+            .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
+        Ok(Self::Dense(cholesky))
+    }
+
+    /// `R_body^-1 load`.
+    fn solve(&self, load: &DVector<f64>) -> Result<DVector<f64>, DynamicsError> {
+        match self {
+            Self::Dense(cholesky) => Ok(cholesky.solve(load)),
+            Self::Iterative(solve) => {
+                let (xi, _) = solve.body_velocities(load.as_slice())?;
+                Ok(DVector::from_vec(xi))
+            }
+        }
+    }
 }
 
 /// For every pair of spheres of a bounced body pair (see [`super::advance`]) closer than
@@ -238,12 +309,15 @@ fn contact_rows(
 /// non-smooth contact dynamics, here without inertia), 100 sweeps: exact for one contact,
 /// converged for the few contacts of bounced pairs.
 fn constraint_correction(
-    cholesky: &nalgebra::Cholesky<f64, nalgebra::Dyn>,
+    mobility: &SceneMobility,
     xi0: &DVector<f64>,
     rows: &[DVector<f64>],
-) -> DVector<f64> {
+) -> Result<DVector<f64>, DynamicsError> {
     let k = rows.len();
-    let mj: Vec<DVector<f64>> = rows.iter().map(|r| cholesky.solve(r)).collect();
+    let mj = rows
+        .iter()
+        .map(|r| mobility.solve(r))
+        .collect::<Result<Vec<_>, _>>()?;
     let a = DMatrix::from_fn(k, k, |i, j| rows[i].dot(&mj[j]));
     let s0: Vec<f64> = rows.iter().map(|r| r.dot(xi0)).collect();
     let mut lambda = vec![0.0; k];
@@ -256,9 +330,10 @@ fn constraint_correction(
             lambda[i] = (-(s0[i] + rest) / a[(i, i)]).max(0.0);
         }
     }
-    mj.iter()
+    Ok(mj
+        .iter()
         .zip(&lambda)
-        .fold(DVector::zeros(xi0.len()), |acc, (m, l)| acc + m * *l)
+        .fold(DVector::zeros(xi0.len()), |acc, (m, l)| acc + m * *l))
 }
 
 /// Velocities of every body of `scene` in its current poses under its external loads,
@@ -347,5 +422,66 @@ mod tests {
         let scale = fast.v.norm();
         assert!((fast.v - full.v).norm() < 1e-9 * scale);
         assert!((fast.w - full.w).norm() < 1e-9 * scale);
+    }
+
+    #[test]
+    fn the_matrix_free_periodic_solve_steps_the_dense_solve() {
+        // Three bodies (a dimer, a bent trimer and a sphere) in a 10 a cell, sd-ft, the
+        // dimer and the trimer 0.004 a apart and bounced (their contact row active with a
+        // contact distance of 0.01 a): the matrix-free route (PME far field, GMRES to 1e-10)
+        // against the dense one (Ewald sum, Cholesky). Both far fields leave entry errors up
+        // to the Ewald tolerance 1e-9 of the self mobility; the lubricated pair at gap
+        // 0.004 a amplifies them through the resistance's conditioning: measured 8.3e-8 of
+        // the largest speed, tolerance 1e-6. The contact force changes the velocities by
+        // 2.3e-3 of it, so a route that dropped it would fail.
+        let body = |label: i64, centre: Vector3<f64>, offsets: Vec<Vector3<f64>>| Body {
+            label,
+            centre,
+            // Turned about y only: the trimer stays above y = 1, the dimer below y = -1.
+            orientation: UnitQuaternion::from_euler_angles(0.0, 0.7 * label as f64, 0.0),
+            sphere_ids: (0..offsets.len())
+                .map(|i| 10 * label as usize + i)
+                .collect(),
+            offsets,
+            torque: Vector3::new(0.05, 0.0, -0.1),
+        };
+        let trimer = vec![
+            Vector3::zeros(),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(2.0, 2.0, 0.0),
+        ];
+        let dimer = vec![Vector3::zeros(), Vector3::new(0.0, -2.0, 0.0)];
+        // The dimer's first sphere 2.004 a below the trimer's first.
+        let mut scene = Scene::new(vec![
+            body(0, Vector3::new(1.0, 1.0, 1.0), dimer),
+            body(1, Vector3::new(1.0, 3.004, 1.0), trimer),
+            body(2, Vector3::new(6.0, 3.0, 7.0), vec![Vector3::zeros()]),
+        ])
+        .unwrap();
+        scene.force_per_sphere = Vector3::new(0.1, -1.0, 0.0);
+        scene.non_sticking.push((0, 1));
+        let mut sd = periodic(10.0);
+        sd.model = crate::stokesian::Model::SdFt;
+        let at = poses(&scene);
+        let dense = full_twists_from(&scene, &at, &sd, 0.01, usize::MAX).unwrap();
+        let free = full_twists_from(&scene, &at, &sd, 0.01, 0).unwrap();
+        let scale = dense.iter().map(|t| t.v.norm()).fold(0.0, f64::max);
+        for (d, f) in dense.iter().zip(&free) {
+            assert!((d.v - f.v).norm() < 1e-6 * scale, "{d:?} {f:?}");
+            assert!((d.w - f.w).norm() < 1e-6 * scale, "{d:?} {f:?}");
+        }
+        let config = Configuration::new(
+            scene
+                .bodies
+                .iter()
+                .flat_map(|b| b.world_positions())
+                .collect(),
+            &[0, 0, 1, 1, 1, 2],
+        )
+        .unwrap();
+        assert!(matches!(
+            SceneMobility::new(&config, &sd, 0).unwrap(),
+            SceneMobility::Iterative(_)
+        ));
     }
 }

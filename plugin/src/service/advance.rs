@@ -14,7 +14,7 @@
 //! from a merge) is `BadHeader`; bodies overlapping through the boundary are `Overlap`.
 
 use super::engine::Watch;
-use super::scene_loads::{map_geometry_error, sd_error};
+use super::scene_loads::{iterative_error, map_geometry_error, sd_error};
 use crate::dynamics::{
     advance_observed, body_velocities, AdvanceOptions, BodyCoupling, ContactOutcome, DynamicsError,
     Integrator, OnContact as EngineOnContact, Scene as DynamicScene,
@@ -270,6 +270,7 @@ fn dynamics_error(error: DynamicsError, scene: &ValidatedScene) -> ProtocolError
     match error {
         DynamicsError::Geometry(e) => map_geometry_error(&e, scene),
         DynamicsError::Sd(e) => sd_error(e),
+        DynamicsError::Iterative(e) => iterative_error(e),
         DynamicsError::Input(m) | DynamicsError::Options(m) => {
             ProtocolError::new(ErrorCode::BadHeader, m)
         }

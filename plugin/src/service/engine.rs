@@ -71,14 +71,8 @@ impl Reply {
     }
 }
 
-/// Periodic mobility requests of at least this many spheres with an F/T model are solved
-/// matrix-free ([`IterativeSd`]: PME far field, GMRES), smaller ones densely. The
-/// iterative solve is already the cheaper from about 250 spheres (docs/performance.md);
-/// below 1 000 the dense one is kept for its exactness (Cholesky, no residual).
-pub const ITERATIVE_FROM_SPHERES: usize = 1000;
-
-/// Relative residual the service asks of GMRES in a matrix-free periodic solve.
-const GMRES_TOLERANCE: f64 = 1e-10;
+use crate::stokesian::GMRES_TOLERANCE;
+pub use crate::stokesian::ITERATIVE_FROM_SPHERES;
 
 /// The engine behind a service: stateless apart from its cache of single-body
 /// resistances, keyed by body-frame geometry (never by host labels). One engine serves

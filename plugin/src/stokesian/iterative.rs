@@ -26,6 +26,18 @@ use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
 use nalgebra::{Matrix6, Vector3};
 
+/// Periodic scenes of at least this many spheres with an F/T model are solved matrix-free,
+/// smaller ones densely: by the service's Mobility requests and by time stepping
+/// (`dynamics`). The iterative solve is already the cheaper from about 250 spheres
+/// (docs/performance.md); below 1 000 the dense one is kept for its exactness (Cholesky, no
+/// residual).
+pub const ITERATIVE_FROM_SPHERES: usize = 1000;
+
+/// Relative residual of the coupled system asked of GMRES wherever the engine chooses the
+/// matrix-free solve itself ([`ITERATIVE_FROM_SPHERES`]): small enough that the answer is
+/// the dense one to the Ewald tolerance.
+pub const GMRES_TOLERANCE: f64 = 1e-10;
+
 /// Entry tolerance of the Ewald sum of the preconditioner's self block (a preconditioner
 /// needs no more).
 const SELF_BLOCK_TOLERANCE: f64 = 1e-4;

@@ -27,6 +27,7 @@ pub use far_field::FarField;
 pub use group_response::GroupResponse;
 pub use iterative::{
     IterativeSd, IterativeSdError, IterativeSdOptions, IterativeSolution, Preconditioner,
+    GMRES_TOLERANCE, ITERATIVE_FROM_SPHERES,
 };
 pub use model::{Lubrication, Model, UnknownModel};
 pub use near_field::{

@@ -1,0 +1,194 @@
+//! Benchmark (not a test): one RK4 step of dilute DLCA aggregates settling in a periodic
+//! cell (issue 14, item 4), against the number of spheres. Aggregates of `SIZE` spheres
+//! (ten DLCA shapes, each placed many times in random orientations, no two spheres of
+//! different aggregates closer than 1 a of surface gap) fill a cubic cell at monomer volume fraction `PHI = 0.01`; every sphere carries
+//! the same force along -y. From [`easd::stokesian::ITERATIVE_FROM_SPHERES`] spheres the
+//! engine steps the cell matrix-free (PME far field, sparse lubrication, GMRES), below it
+//! with the dense periodic solve. Each size runs in a child process, so the peak resident
+//! memory (VmHWM) it reports is its own; the time is the wall time of one `advance` by
+//! `dt` (four evaluations of the body velocities and the contact checks).
+//!
+//! `cargo run --release -p easd --example bench_periodic_steps [-- N1,N2,... [MODEL [EWALD [DIR]]]]`
+//! (defaults `1000,2000,5000,10000`, `sd-ft` (`rpy-ft` is the far field alone), and the
+//! engine's Ewald entry tolerance [`DEFAULT_EWALD_TOLERANCE`]). Prints a Markdown table,
+//! the rows as CSV (`n,model,bodies,box,seconds,evaluations,peak_mib`) and the fitted
+//! exponents of the time per step and of the memory; with `DIR`, also writes the CSV to
+//! `DIR/periodic_steps.csv` and the chart of both against `N` to `DIR/periodic_steps.png`.
+
+mod common;
+
+use common::{child_numbers, peak_memory_mib, scaling_exponent, sizes};
+
+use easd::dynamics::{advance, AdvanceOptions, Body, BodyCoupling, Integrator, Scene};
+use easd::generate::{dlca, DlcaOptions};
+use easd::periodic::PeriodicCell;
+use easd::random::Rng;
+use easd::render::chart::{Axis, Chart, Corner, Mark, Series, PALETTE};
+use easd::stokesian::{Boundary, Model, SdOptions, DEFAULT_EWALD_TOLERANCE};
+use nalgebra::{UnitQuaternion, Vector3};
+use std::time::Instant;
+
+/// Monomer volume fraction of the cell.
+const PHI: f64 = 0.01;
+/// Spheres per aggregate.
+const SIZE: usize = 20;
+/// Distinct DLCA shapes.
+const SHAPES: u64 = 10;
+/// Time step, `a/u0`.
+const DT: f64 = 0.1;
+
+/// The cell of `n` spheres at volume fraction [`PHI`] and its aggregates.
+fn scene(n: usize, model: Model, ewald_tolerance: f64) -> (Scene, SdOptions) {
+    let bodies = n / SIZE;
+    let side = ((bodies * SIZE) as f64 * 4.0 * std::f64::consts::PI / 3.0 / PHI).cbrt();
+    let cell = PeriodicCell::cubic(side).expect("cell");
+    let shapes: Vec<Vec<Vector3<f64>>> = (0..SHAPES)
+        .map(|seed| dlca(SIZE, seed, &DlcaOptions::default()).expect("dlca"))
+        .collect();
+    let reach = |shape: &[Vector3<f64>]| 1.0 + shape.iter().map(|x| x.norm()).fold(0.0, f64::max);
+    let mut rng = Rng::new(2026 + n as u64);
+    // Centre, reach and world sphere centres of every placed body.
+    let mut placed: Vec<(Vector3<f64>, f64, Vec<Vector3<f64>>)> = Vec::new();
+    let mut scene_bodies = Vec::with_capacity(bodies);
+    while scene_bodies.len() < bodies {
+        let shape = &shapes[scene_bodies.len() % SHAPES as usize];
+        let r = reach(shape);
+        let at = Vector3::new(rng.uniform(), rng.uniform(), rng.uniform()) * side;
+        let orientation = UnitQuaternion::from_scaled_axis(
+            rng.unit_vector() * (std::f64::consts::PI * rng.uniform()),
+        );
+        let spheres: Vec<Vector3<f64>> = shape.iter().map(|x| at + orientation * x).collect();
+        // No two spheres of different aggregates closer than 1 a of surface gap (the
+        // bounding spheres of these open aggregates may overlap).
+        let clear = placed.iter().all(|(c, rc, others)| {
+            cell.minimum_image(&(at - c)).norm() > r + rc
+                || spheres.iter().all(|x| {
+                    others
+                        .iter()
+                        .all(|y| cell.minimum_image(&(x - y)).norm() > 3.0)
+                })
+        });
+        if !clear {
+            continue;
+        }
+        placed.push((at, r, spheres));
+        let label = scene_bodies.len();
+        scene_bodies.push(Body {
+            label: label as i64,
+            centre: at,
+            orientation,
+            offsets: shape.clone(),
+            sphere_ids: (SIZE * label..SIZE * (label + 1)).collect(),
+            torque: Vector3::zeros(),
+        });
+    }
+    let mut scene = Scene::new(scene_bodies).expect("scene");
+    scene.force_per_sphere = Vector3::new(0.0, -1.0, 0.0);
+    let sd = SdOptions {
+        model,
+        boundary: Boundary::Periodic {
+            cell,
+            tolerance: ewald_tolerance,
+        },
+        ..SdOptions::default()
+    };
+    (scene, sd)
+}
+
+/// One step in this process: prints `bodies box seconds evaluations peak_mib`.
+fn child(n: usize, model: Model, ewald_tolerance: f64) {
+    let (mut scene, sd) = scene(n, model, ewald_tolerance);
+    let side = match sd.boundary {
+        Boundary::Periodic { cell, .. } => cell.sides()[0],
+        Boundary::Free => unreachable!("the benchmark is periodic"),
+    };
+    let options = AdvanceOptions {
+        integrator: Integrator::Rk4,
+        dt: DT,
+        sd,
+        coupling: BodyCoupling::Dense,
+        ..AdvanceOptions::default()
+    };
+    let start = Instant::now();
+    let report = advance(&mut scene, DT, &options).expect("advance");
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "{} {side} {seconds} {} {}",
+        scene.bodies.len(),
+        report.evaluations,
+        peak_memory_mib()
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("--child") {
+        let n = args[1].parse().expect("n");
+        let model = args[2].parse().expect("model");
+        let tolerance = args[3].parse().expect("tolerance");
+        return child(n, model, tolerance);
+    }
+    let ns = sizes(args.first(), "1000,2000,5000,10000");
+    let model: Model = args
+        .get(1)
+        .map_or(Ok(Model::SdFt), |m| m.parse())
+        .expect("model");
+    let tolerance: f64 = args
+        .get(2)
+        .map_or(DEFAULT_EWALD_TOLERANCE, |t| t.parse().expect("tolerance"));
+    println!("| spheres | bodies | box (a) | one RK4 step (s) | evaluations | peak memory (MiB) |");
+    println!("|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    for n in ns {
+        match child_numbers(&[&n.to_string(), model.name(), &tolerance.to_string()], 5) {
+            Ok(v) => {
+                println!(
+                    "| {n} | {} | {:.1} | {:.2} | {} | {:.0} |",
+                    v[0], v[1], v[2], v[3], v[4]
+                );
+                rows.push((n, v));
+            }
+            Err(e) => println!("| {n} | failed: {e} | | | | |"),
+        }
+    }
+    let mut csv = String::from("n,model,bodies,box,seconds,evaluations,peak_mib\n");
+    for (n, v) in &rows {
+        csv += &format!(
+            "{n},{},{},{:.3},{:.4},{},{:.0}\n",
+            model.name(),
+            v[0],
+            v[1],
+            v[2],
+            v[3],
+            v[4]
+        );
+    }
+    println!("\n{csv}");
+    let series =
+        |k: usize| -> Vec<(f64, f64)> { rows.iter().map(|(n, v)| (*n as f64, v[k])).collect() };
+    let (time, memory) = (series(2), series(4));
+    let (time_exponent, memory_exponent) = (scaling_exponent(&time), scaling_exponent(&memory));
+    println!("time per step ~ N^{time_exponent:.2}, peak memory ~ N^{memory_exponent:.2}");
+    if let Some(dir) = args.get(3) {
+        let dir = std::path::Path::new(dir);
+        std::fs::write(dir.join("periodic_steps.csv"), csv).expect("csv written");
+        let chart = Chart::new(
+            &format!("One RK4 step of DLCA aggregates ({SIZE} spheres) in a periodic cell, phi = {PHI}, {}", model.name()),
+            Axis::log("number of spheres N"),
+            Axis::log("wall time of one step (s) / peak memory (MiB)"),
+        )
+        .size(860, 560)
+        .legend(Corner::UpperLeft)
+        .series(
+            Series::new(&format!("one RK4 step, s: N^{time_exponent:.2}"), time, Mark::LinePoints)
+                .colour(PALETTE[0]),
+        )
+        .series(
+            Series::new(&format!("peak memory, MiB: N^{memory_exponent:.2}"), memory, Mark::LinePoints)
+                .colour(PALETTE[1]),
+        );
+        chart
+            .save(&dir.join("periodic_steps.png"))
+            .expect("chart written");
+    }
+}

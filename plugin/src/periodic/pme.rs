@@ -172,15 +172,22 @@ impl SpectralEwald {
         std::array::from_fn(|k| self.stencil(w[k], k))
     }
 
-    /// Visits the window points of a sphere: `(grid index, weight)`.
-    fn for_window(&self, s: &[Stencil; 3], mut visit: impl FnMut(usize, f64)) {
+    /// Visits the window of a sphere as contiguous runs along the last axis:
+    /// `(grid index of the run's first point, the run's last-axis weights, the product of
+    /// the other two axes' weights)`. A run breaks only where the window wraps around the
+    /// grid, so there are one or two per row, and the caller's loop over a run is a plain
+    /// slice loop.
+    fn for_window_runs(&self, s: &[Stencil; 3], mut visit: impl FnMut(usize, &[f64], f64)) {
         let [_, m1, m2] = self.params.grid;
+        let (k0, weights) = (s[2].indices[0], &s[2].weights);
+        let split = weights.len().min(m2 - k0);
+        let (head, tail) = weights.split_at(split);
         for (i, wa) in s[0].indices.iter().zip(&s[0].weights) {
             for (j, wb) in s[1].indices.iter().zip(&s[1].weights) {
-                let wab = wa * wb;
                 let row = (i * m1 + j) * m2;
-                for (k, wc) in s[2].indices.iter().zip(&s[2].weights) {
-                    visit(row + k, wab * wc);
+                visit(row + k0, head, wa * wb);
+                if !tail.is_empty() {
+                    visit(row, tail, wa * wb);
                 }
             }
         }
@@ -207,7 +214,12 @@ impl SpectralEwald {
                 let mut grid = vec![0.0; cells];
                 for &j in &order {
                     let q = f[j * FT_DOF + comp];
-                    self.for_window(&stencils[j], |idx, w| grid[idx] += w * q);
+                    self.for_window_runs(&stencils[j], |at, weights, wab| {
+                        let run = &mut grid[at..at + weights.len()];
+                        for (g, wc) in run.iter_mut().zip(weights) {
+                            *g += wab * wc * q;
+                        }
+                    });
                 }
                 grid
             })
@@ -229,9 +241,14 @@ impl SpectralEwald {
             .par_iter()
             .map(|&j| {
                 let mut acc = [0.0; FT_DOF];
-                self.for_window(&stencils[j], |idx, w| {
-                    for (comp, a) in acc.iter_mut().enumerate() {
-                        *a += w * grids[comp][idx];
+                self.for_window_runs(&stencils[j], |at, weights, wab| {
+                    let runs: [&[f64]; FT_DOF] =
+                        std::array::from_fn(|comp| &grids[comp][at..at + weights.len()]);
+                    for (c, wc) in weights.iter().enumerate() {
+                        let w = wab * wc;
+                        for (a, run) in acc.iter_mut().zip(&runs) {
+                            *a += w * run[c];
+                        }
                     }
                 });
                 acc

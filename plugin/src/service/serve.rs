@@ -29,7 +29,11 @@ use easd_protocol::{
 use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::identifiers::UniqueClientId;
 use iceoryx2::node::{NodeState, NodeView};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::event::PortFactory as EventFactory;
 use iceoryx2::service::port_factory::request_response::PortFactory as RpcFactory;
 use iceoryx2::service::port_factory::PortFactory;
 use iceoryx2::waitset::WaitSetRunResult;
@@ -136,6 +140,9 @@ fn remove_dead_peers(config: &iceoryx2::config::Config) {
 /// The request-response service of one eASD service.
 type Rpc = RpcFactory<Flavour, [WireEntry], RequestHeader, [WireEntry], ResponseHeader>;
 
+/// The server port of the request-response service.
+type RpcServer = Server<Flavour, [WireEntry], RequestHeader, [WireEntry], ResponseHeader>;
+
 /// A received request, held by the serving thread until it is answered or dropped.
 type Request = ActiveRequest<Flavour, [WireEntry], RequestHeader, [WireEntry], ResponseHeader>;
 
@@ -190,14 +197,8 @@ struct Held {
 /// The serving thread's side of the transport: the ports and the held requests.
 struct Serving<'a> {
     rpc: &'a Rpc,
-    server: &'a iceoryx2::port::server::Server<
-        Flavour,
-        [WireEntry],
-        RequestHeader,
-        [WireEntry],
-        ResponseHeader,
-    >,
-    answered: &'a iceoryx2::port::notifier::Notifier<Flavour>,
+    server: &'a RpcServer,
+    answered: &'a Notifier<Flavour>,
     options: &'a ServeOptions,
     engine: &'a Engine,
     pool: Pool,
@@ -410,22 +411,25 @@ impl Serving<'_> {
     }
 }
 
-/// Serves requests on the eASD service `name` until an honoured shutdown request, SIGINT
-/// or SIGTERM.
-pub fn serve_with(name: &str, options: &ServeOptions) -> Result<ServeSummary, ServeError> {
-    let names = ServiceNames::new(name);
-    let service_name = |n: &str| -> Result<ServiceName, ServeError> {
-        n.try_into().map_err(|_| ServeError::Name(n.to_owned()))
-    };
-    let create_error = |detail: String| ServeError::Create {
+/// `n` as an iceoryx2 service name.
+fn service_name(n: &str) -> Result<ServiceName, ServeError> {
+    n.try_into().map_err(|_| ServeError::Name(n.to_owned()))
+}
+
+/// The error of a service of the eASD service `name` that iceoryx2 could not create.
+fn create_error(name: &str, error: impl std::fmt::Debug) -> ServeError {
+    ServeError::Create {
         name: name.to_owned(),
-        detail,
-    };
-    let node = NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-        .create::<Flavour>()
-        .map_err(transport)?;
-    remove_dead_peers(node.config());
+        detail: format!("{error:?}"),
+    }
+}
+
+/// Creates the request-response service of the eASD service `name` and its one server.
+fn open_rpc(
+    node: &Node<Flavour>,
+    name: &str,
+    names: &ServiceNames,
+) -> Result<(Rpc, RpcServer), ServeError> {
     let rpc = node
         .service_builder(&service_name(&names.rpc)?)
         .request_response::<[WireEntry], [WireEntry]>()
@@ -437,24 +441,51 @@ pub fn serve_with(name: &str, options: &ServeOptions) -> Result<ServeSummary, Se
         .max_active_requests_per_client(2)
         .max_response_buffer_size(2)
         .create()
-        .map_err(|e| create_error(format!("{e:?}")))?;
+        .map_err(|e| create_error(name, e))?;
     let server = rpc
         .server_builder()
         .initial_max_slice_len(64)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
         .map_err(transport)?;
-    // Notifiers: one per host, plus the service's own (`answered`; `wake` for workers).
-    let event = |n: &str| {
-        node.service_builder(&service_name(n)?)
-            .event()
-            .max_notifiers(MAX_CLIENTS + 2)
-            .max_listeners(MAX_CLIENTS + 1)
-            .max_nodes(MAX_CLIENTS + 1)
-            .create()
-            .map_err(|e| create_error(format!("{e:?}")))
-    };
-    let wake_service = event(&names.wake)?;
+    Ok((rpc, server))
+}
+
+/// Creates the event service `n` of the eASD service `name`, sized for one notifier per
+/// host plus the service's own (`answered`; `wake` for workers).
+fn open_event(
+    node: &Node<Flavour>,
+    name: &str,
+    n: &str,
+) -> Result<EventFactory<Flavour>, ServeError> {
+    node.service_builder(&service_name(n)?)
+        .event()
+        .max_notifiers(MAX_CLIENTS + 2)
+        .max_listeners(MAX_CLIENTS + 1)
+        .max_nodes(MAX_CLIENTS + 1)
+        .create()
+        .map_err(|e| create_error(name, e))
+}
+
+/// The service's event ports.
+struct Events {
+    /// The `wake` service, kept while its ports live.
+    wake_service: EventFactory<Flavour>,
+    /// Where the serving thread sleeps: hosts and workers notify it.
+    wake: Listener<Flavour>,
+    /// The workers' notifier of `wake`.
+    worker_wake: Notifier<Flavour>,
+    /// Notified after each response.
+    answered: Notifier<Flavour>,
+}
+
+/// Creates the `wake` and `answered` events of the eASD service `name` and their ports.
+fn open_events(
+    node: &Node<Flavour>,
+    name: &str,
+    names: &ServiceNames,
+) -> Result<Events, ServeError> {
+    let wake_service = open_event(node, name, &names.wake)?;
     let wake = wake_service
         .listener_builder()
         .create()
@@ -463,16 +494,23 @@ pub fn serve_with(name: &str, options: &ServeOptions) -> Result<ServeSummary, Se
         .notifier_builder()
         .create()
         .map_err(transport)?;
-    let answered = event(&names.answered)?
+    let answered = open_event(node, name, &names.answered)?
         .notifier_builder()
         .create()
         .map_err(transport)?;
-    let waitset = WaitSetBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-        .create::<Flavour>()
-        .map_err(transport)?;
-    let _wake_guard = waitset.attach_notification(&wake).map_err(transport)?;
+    Ok(Events {
+        wake_service,
+        wake,
+        worker_wake,
+        answered,
+    })
+}
 
+/// Starts the engine and its worker pool; each worker rings `worker_wake` when it is done.
+fn start_workers(
+    options: &ServeOptions,
+    worker_wake: Notifier<Flavour>,
+) -> Result<(Arc<Engine>, Pool), ServeError> {
     let mut engine = Engine::new();
     engine.set_wall_budget(options.wall_budget);
     let engine = Arc::new(engine);
@@ -484,6 +522,81 @@ pub fn serve_with(name: &str, options: &ServeOptions) -> Result<ServeSummary, Se
     });
     let pool = Pool::new(options.workers, Arc::clone(&engine), ring)
         .map_err(|e| ServeError::Transport(format!("cannot start the workers: {e}")))?;
+    Ok((engine, pool))
+}
+
+impl Serving<'_> {
+    /// Sleeps on `wake` and serves until SIGINT, SIGTERM or an honoured Shutdown
+    /// (`None`), or until the transport fails (its error). Looks for leavers every
+    /// [`LIVENESS_PERIOD`] while requests are held, every [`CLEANUP_PERIOD`] otherwise.
+    fn serve_until_stopped(
+        &mut self,
+        node: &Node<Flavour>,
+        waitset: &WaitSet<Flavour>,
+        wake: &Listener<Flavour>,
+    ) -> Option<ServeError> {
+        let mut last_look = Instant::now();
+        loop {
+            let period = if self.held.is_empty() {
+                CLEANUP_PERIOD
+            } else {
+                LIVENESS_PERIOD
+            };
+            let timeout = period.saturating_sub(last_look.elapsed());
+            let result = waitset
+                .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout);
+            match result {
+                Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
+                    info!("SIGINT or SIGTERM: stopping");
+                    return None;
+                }
+                Ok(_) => {}
+                Err(e) => return Some(transport(e)),
+            }
+            if node.wait(Duration::ZERO).is_err() {
+                info!("SIGINT or SIGTERM: stopping");
+                return None;
+            }
+            let _ = wake.try_wait(|_| {});
+            while let Some(done) = self.pool.try_done() {
+                self.finish(done);
+            }
+            if last_look.elapsed() >= period {
+                last_look = Instant::now();
+                remove_dead_peers(node.config());
+                self.look_for_leavers();
+            }
+            if self.receive_all() {
+                return None;
+            }
+            self.dispatch();
+        }
+    }
+}
+
+/// Serves requests on the eASD service `name` until an honoured shutdown request, SIGINT
+/// or SIGTERM.
+pub fn serve_with(name: &str, options: &ServeOptions) -> Result<ServeSummary, ServeError> {
+    let names = ServiceNames::new(name);
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<Flavour>()
+        .map_err(transport)?;
+    remove_dead_peers(node.config());
+    let (rpc, server) = open_rpc(&node, name, &names)?;
+    let Events {
+        wake_service: _wake_service,
+        wake,
+        worker_wake,
+        answered,
+    } = open_events(&node, name, &names)?;
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<Flavour>()
+        .map_err(transport)?;
+    let _wake_guard = waitset.attach_notification(&wake).map_err(transport)?;
+
+    let (engine, pool) = start_workers(options, worker_wake)?;
     info!(service = %name, rpc = %names.rpc, workers = options.workers.max(1), "eASD service ready");
 
     let mut serving = Serving {
@@ -503,46 +616,7 @@ pub fn serve_with(name: &str, options: &ServeOptions) -> Result<ServeSummary, Se
             by_request: false,
         },
     };
-    let mut failure = None;
-    let mut last_look = Instant::now();
-    loop {
-        let period = if serving.held.is_empty() {
-            CLEANUP_PERIOD
-        } else {
-            LIVENESS_PERIOD
-        };
-        let timeout = period.saturating_sub(last_look.elapsed());
-        let result =
-            waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout);
-        match result {
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
-                info!("SIGINT or SIGTERM: stopping");
-                break;
-            }
-            Ok(_) => {}
-            Err(e) => {
-                failure = Some(transport(e));
-                break;
-            }
-        }
-        if node.wait(Duration::ZERO).is_err() {
-            info!("SIGINT or SIGTERM: stopping");
-            break;
-        }
-        let _ = wake.try_wait(|_| {});
-        while let Some(done) = serving.pool.try_done() {
-            serving.finish(done);
-        }
-        if last_look.elapsed() >= period {
-            last_look = Instant::now();
-            remove_dead_peers(node.config());
-            serving.look_for_leavers();
-        }
-        if serving.receive_all() {
-            break;
-        }
-        serving.dispatch();
-    }
+    let failure = serving.serve_until_stopped(&node, &waitset, &wake);
     serving.wind_down();
     info!(requests = serving.summary.requests, "eASD service stopping");
     match failure {

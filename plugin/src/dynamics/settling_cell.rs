@@ -27,6 +27,7 @@ use super::scene::Scene;
 use super::settling::{SettleError, SettleOptions, DEFAULT_T_END};
 use super::stop_rule::{FALLBACK_WINDOW, MIN_WINDOW_STEPS};
 use crate::geometry::Configuration;
+use crate::periodic::PeriodicCell;
 use crate::stokesian::Boundary;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::ops::ControlFlow;
@@ -104,14 +105,9 @@ fn sample(scene: &Scene, twists: &[Twist]) -> Sample {
     }
 }
 
-/// Settles the bodies of `config` together in the periodic cell of `options.sd` (see the
-/// module doc). Bodies given split by the boundary are joined first.
-pub fn settle_in_cell(
-    config: &Configuration,
-    options: &SettleOptions,
-) -> Result<CellSettleSummary, SettleError> {
-    let o = options;
-    let g = super::settling::check_options(o)?;
+/// The periodic cell of `o.sd`, or why `o` cannot settle several bodies in a cell (free
+/// space, or no time stepping).
+fn cell_of(o: &SettleOptions) -> Result<PeriodicCell, SettleError> {
     let Boundary::Periodic { cell, .. } = o.sd.boundary else {
         return Err(SettleError::Options(
             "settling several bodies needs a periodic cell (--boundary periodic --box L)".into(),
@@ -122,6 +118,77 @@ pub fn settle_in_cell(
             "the terminal states without time stepping need one body in free space".into(),
         ));
     }
+    Ok(cell)
+}
+
+/// How a settling run in a cell steps: the options' integrator, step and SD options, dense
+/// coupling, every contact merged (sticking probability 1).
+fn cell_advance_options(o: &SettleOptions) -> AdvanceOptions {
+    AdvanceOptions {
+        integrator: o.integrator,
+        dt: o.dt,
+        sd: o.sd,
+        coupling: BodyCoupling::Dense,
+        on_contact: OnContact::Merge {
+            sticking_probability: 1.0,
+            seed: 0,
+        },
+        tolerance: o.step_tolerance,
+        ..AdvanceOptions::default()
+    }
+}
+
+/// The stop rule of the module doc on the recorded `samples`: over the last `window` of
+/// simulated time the bodies kept their labels (no contact) and every body-frame velocity
+/// (angular ones times `size`, the largest bounding radius) stayed within
+/// `tolerance |<U>|` of the last sample's, `<U>` its mean velocity. `false` before a whole
+/// window was simulated.
+fn stationary(samples: &[Sample], window: f64, tolerance: f64, size: f64) -> bool {
+    let now = samples.last().expect("at least one sample");
+    let from = now.t - window * (1.0 + 1e-9);
+    if from < 0.0 {
+        return false;
+    }
+    let bound = tolerance * now.mean.norm();
+    samples[samples.partition_point(|s| s.t < from)..]
+        .iter()
+        .all(|s| {
+            s.labels == now.labels
+                && s.body_frame
+                    .iter()
+                    .zip(&now.body_frame)
+                    .all(|((v, w), (v1, w1))| {
+                        (v - v1).norm() <= bound && (w - w1).norm() * size <= bound
+                    })
+        })
+}
+
+/// The bodies of `scene` as reported, moving with `twists` (one per body).
+fn cell_bodies(scene: &Scene, twists: &[Twist]) -> Vec<CellBody> {
+    scene
+        .bodies
+        .iter()
+        .zip(twists)
+        .map(|(b, k)| CellBody {
+            label: b.label,
+            spheres: b.offsets.len(),
+            centre: b.centre,
+            orientation: b.orientation,
+            velocity: k.v,
+            angular_velocity: k.w,
+        })
+        .collect()
+}
+
+/// Settles the bodies of `config` together in the periodic cell of `options.sd` (see the
+/// module doc). Bodies given split by the boundary are joined first.
+pub fn settle_in_cell(
+    config: &Configuration,
+    options: &SettleOptions,
+) -> Result<CellSettleSummary, SettleError> {
+    let o = options;
+    let g = super::settling::check_options(o)?;
+    let cell = cell_of(o)?;
     let mut scene = Scene::from_configuration_in_cell(config, &cell)?;
     scene.force_per_sphere = g;
     let t_end = o.t_end.unwrap_or(DEFAULT_T_END);
@@ -134,52 +201,21 @@ pub fn settle_in_cell(
         .iter()
         .map(|b| b.bounding_radius())
         .fold(0.0, f64::max);
-    let advance_options = AdvanceOptions {
-        integrator: o.integrator,
-        dt: o.dt,
-        sd: o.sd,
-        coupling: BodyCoupling::Dense,
-        on_contact: OnContact::Merge {
-            sticking_probability: 1.0,
-            seed: 0,
-        },
-        tolerance: o.step_tolerance,
-        ..AdvanceOptions::default()
-    };
     let first = super::velocities::body_velocities(&mut scene, &o.sd, BodyCoupling::Dense)?;
     let mut samples = vec![sample(&scene, &first)];
     let mut last_twists = first;
     let mut t_stationary = None;
-    let stationary = |samples: &[Sample]| -> bool {
-        let now = samples.last().expect("at least one sample");
-        let from = now.t - window * (1.0 + 1e-9);
-        if from < 0.0 {
-            return false;
-        }
-        let bound = o.tolerance * now.mean.norm();
-        samples[samples.partition_point(|s| s.t < from)..]
-            .iter()
-            .all(|s| {
-                s.labels == now.labels
-                    && s.body_frame
-                        .iter()
-                        .zip(&now.body_frame)
-                        .all(|((v, w), (v1, w1))| {
-                            (v - v1).norm() <= bound && (w - w1).norm() * size <= bound
-                        })
-            })
-    };
     let steps = (t_end / o.dt).round();
     let start = scene.time;
     let report = advance_observed(
         &mut scene,
         steps * o.dt,
-        &advance_options,
+        &cell_advance_options(o),
         |scene, twists| {
             samples.push(sample(scene, twists));
             last_twists.clear();
             last_twists.extend_from_slice(twists);
-            if stationary(&samples) {
+            if stationary(&samples, window, o.tolerance, size) {
                 t_stationary = Some(scene.time);
                 return ControlFlow::Break(());
             }
@@ -189,19 +225,6 @@ pub fn settle_in_cell(
     if last_twists.len() != scene.bodies.len() {
         last_twists = super::velocities::body_velocities(&mut scene, &o.sd, BodyCoupling::Dense)?;
     }
-    let bodies = scene
-        .bodies
-        .iter()
-        .zip(&last_twists)
-        .map(|(b, k)| CellBody {
-            label: b.label,
-            spheres: b.offsets.len(),
-            centre: b.centre,
-            orientation: b.orientation,
-            velocity: k.v,
-            angular_velocity: k.w,
-        })
-        .collect();
     let mean = samples.last().map_or(Vector3::zeros(), |s| s.mean);
     Ok(CellSettleSummary {
         converged: t_stationary.is_some(),
@@ -212,7 +235,7 @@ pub fn settle_in_cell(
             )
         }),
         mean_velocity: mean,
-        bodies,
+        bodies: cell_bodies(&scene, &last_twists),
         events: report.events,
         window,
         t_stationary,

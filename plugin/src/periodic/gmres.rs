@@ -84,67 +84,128 @@ pub fn gmres(
                 tolerance: options.tolerance,
             });
         }
-        let steps = restart.min(options.max_iterations - iterations);
-        let mut basis: Vec<Vec<f64>> = Vec::with_capacity(steps + 1);
+        let cycle = Cycle {
+            steps: restart.min(options.max_iterations - iterations),
+            b_norm,
+            tolerance: options.tolerance,
+        };
+        iterations += cycle.run(&mut apply, &mut precondition, &r, beta, &mut work, x);
+    }
+}
+
+/// One GMRES(m) cycle from a residual: its length and when it may stop early.
+struct Cycle {
+    /// Arnoldi steps at most (the restart length, or fewer left under the cap).
+    steps: usize,
+    /// `|b|`, which makes residuals relative.
+    b_norm: f64,
+    /// Relative residual to reach.
+    tolerance: f64,
+}
+
+impl Cycle {
+    /// Builds the Krylov basis of `A P^-1` from the residual `r` (`beta = |r|`), with the
+    /// Hessenberg matrix reduced by Givens rotations as it grows, until `steps` steps, the
+    /// rotated residual estimate reaching the tolerance or a breakdown; then adds the
+    /// least-squares correction `P^-1 V y` to `x` (`work`, of `x`'s length, is scratch).
+    /// Returns the steps taken (products with `A` in the basis).
+    fn run(
+        &self,
+        apply: &mut impl FnMut(&[f64], &mut [f64]),
+        precondition: &mut impl FnMut(&[f64], &mut [f64]),
+        r: &[f64],
+        beta: f64,
+        work: &mut [f64],
+        x: &mut [f64],
+    ) -> usize {
+        let n = r.len();
+        let mut basis: Vec<Vec<f64>> = Vec::with_capacity(self.steps + 1);
         basis.push(r.iter().map(|v| v / beta).collect());
         // Column k of the Hessenberg matrix, rotated: hessenberg[k][0..=k] (upper triangle).
-        let mut hessenberg: Vec<Vec<f64>> = Vec::with_capacity(steps);
-        let mut rotations: Vec<(f64, f64)> = Vec::with_capacity(steps);
+        let mut hessenberg: Vec<Vec<f64>> = Vec::with_capacity(self.steps);
+        let mut rotations: Vec<(f64, f64)> = Vec::with_capacity(self.steps);
         // Rotated right-hand side beta e_1.
         let mut g = vec![beta];
         let mut preconditioned = vec![0.0; n];
-        for k in 0..steps {
+        let mut taken = 0;
+        for k in 0..self.steps {
             precondition(&basis[k], &mut preconditioned);
             let mut w = vec![0.0; n];
             apply(&preconditioned, &mut w);
-            iterations += 1;
-            let mut h = Vec::with_capacity(k + 2);
-            for v in &basis {
-                let coefficient = dot(&w, v);
-                for (wi, vi) in w.iter_mut().zip(v) {
-                    *wi -= coefficient * vi;
-                }
-                h.push(coefficient);
-            }
-            let next_norm = norm(&w);
-            h.push(next_norm);
-            for (i, &(c, s)) in rotations.iter().enumerate() {
-                let (a, b) = (h[i], h[i + 1]);
-                h[i] = c * a + s * b;
-                h[i + 1] = -s * a + c * b;
-            }
-            let (c, s) = givens(h[k], h[k + 1]);
-            h[k] = c * h[k] + s * h[k + 1];
-            h.pop();
-            rotations.push((c, s));
-            g.push(-s * g[k]);
-            g[k] *= c;
-            hessenberg.push(h);
-            let estimate = g[k + 1].abs() / b_norm;
-            if estimate <= options.tolerance || next_norm == 0.0 {
+            taken += 1;
+            let (h, next_norm) = arnoldi_column(&mut w, &basis);
+            hessenberg.push(rotate_column(h, &mut rotations, &mut g));
+            let estimate = g[k + 1].abs() / self.b_norm;
+            if estimate <= self.tolerance || next_norm == 0.0 {
                 break;
             }
             w.iter_mut().for_each(|v| *v /= next_norm);
             basis.push(w);
         }
-        // Back substitution H y = g, then x += P^-1 (V y).
-        let m = hessenberg.len();
-        let mut y = vec![0.0; m];
-        for i in (0..m).rev() {
-            let tail: f64 = (i + 1..m).map(|j| hessenberg[j][i] * y[j]).sum();
-            y[i] = (g[i] - tail) / hessenberg[i][i];
-        }
+        // x += P^-1 (V y), H y = g.
+        let y = back_substitute(&hessenberg, &g);
         work.iter_mut().for_each(|v| *v = 0.0);
         for (v, yi) in basis.iter().zip(&y) {
             for (wi, vi) in work.iter_mut().zip(v) {
                 *wi += yi * vi;
             }
         }
-        precondition(&work, &mut preconditioned);
+        precondition(work, &mut preconditioned);
         for (xi, pi) in x.iter_mut().zip(&preconditioned) {
             *xi += pi;
         }
+        taken
     }
+}
+
+/// One Arnoldi step by modified Gram-Schmidt: removes from `w = A P^-1 v_k` its component
+/// along each vector of the orthonormal `basis` in turn. Returns the Hessenberg column
+/// `h_{i,k} = (w, v_i)` (`i = 0..=k`) followed by `h_{k+1,k} = |w|` after the removal,
+/// and that norm.
+fn arnoldi_column(w: &mut [f64], basis: &[Vec<f64>]) -> (Vec<f64>, f64) {
+    let mut h = Vec::with_capacity(basis.len() + 1);
+    for v in basis {
+        let coefficient = dot(w, v);
+        for (wi, vi) in w.iter_mut().zip(v) {
+            *wi -= coefficient * vi;
+        }
+        h.push(coefficient);
+    }
+    let next_norm = norm(w);
+    h.push(next_norm);
+    (h, next_norm)
+}
+
+/// Reduces the new Hessenberg column `h` (length `k + 2`): applies the `k` earlier
+/// `rotations`, then the new rotation that zeroes `h[k + 1]`, which it records and applies
+/// to the rotated right-hand side `g` (growing it to `k + 2` entries). Returns the column's
+/// upper-triangular part `h[0..=k]`.
+fn rotate_column(mut h: Vec<f64>, rotations: &mut Vec<(f64, f64)>, g: &mut Vec<f64>) -> Vec<f64> {
+    let k = rotations.len();
+    for (i, &(c, s)) in rotations.iter().enumerate() {
+        let (a, b) = (h[i], h[i + 1]);
+        h[i] = c * a + s * b;
+        h[i + 1] = -s * a + c * b;
+    }
+    let (c, s) = givens(h[k], h[k + 1]);
+    h[k] = c * h[k] + s * h[k + 1];
+    h.pop();
+    rotations.push((c, s));
+    g.push(-s * g[k]);
+    g[k] *= c;
+    h
+}
+
+/// Solves the upper-triangular `H y = g` by back substitution, `H` stored by columns as
+/// [`rotate_column`] returns them (`g` may be one entry longer: the residual estimate).
+fn back_substitute(hessenberg: &[Vec<f64>], g: &[f64]) -> Vec<f64> {
+    let m = hessenberg.len();
+    let mut y = vec![0.0; m];
+    for i in (0..m).rev() {
+        let tail: f64 = (i + 1..m).map(|j| hessenberg[j][i] * y[j]).sum();
+        y[i] = (g[i] - tail) / hessenberg[i][i];
+    }
+    y
 }
 
 /// The rotation `(c, s)` with `c a + s b = sqrt(a^2 + b^2)` and `-s a + c b = 0`.

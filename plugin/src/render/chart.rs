@@ -268,10 +268,8 @@ impl Chart {
         &self,
         root: DrawingArea<DB, plotters::coord::Shift>,
     ) -> Result<(), ChartError> {
-        let failed = |e: &dyn std::fmt::Display| ChartError::Draw(e.to_string());
         register_embedded_font();
         root.fill(&WHITE).map_err(|e| failed(&e))?;
-        let font = |size: u32| (FAMILY, size).into_font();
         let (x_range, y_range) = self.ranges();
         let mut chart = ChartBuilder::on(&root)
             .caption(&self.title, font(20))
@@ -283,6 +281,20 @@ impl Chart {
                 AxisCoord::new(y_range, self.y.scale),
             )
             .map_err(|e| failed(&e))?;
+        self.draw_mesh(&mut chart)?;
+        let mut legend = false;
+        for (k, series) in self.series.iter().enumerate() {
+            legend |= self.draw_series(&mut chart, k, series)?;
+        }
+        if legend {
+            self.draw_legend(&mut chart)?;
+        }
+        root.present().map_err(|e| failed(&e))
+    }
+
+    /// Draws the axes: their labels, tick labels and grid lines (nine light lines a decade
+    /// on a log axis, four between bold ones on a linear one).
+    fn draw_mesh<DB: DrawingBackend>(&self, chart: &mut Plot<'_, DB>) -> Result<(), ChartError> {
         chart
             .configure_mesh()
             .x_desc(&self.x.label)
@@ -296,64 +308,77 @@ impl Chart {
             .light_line_style(RGBColor(238, 238, 238))
             .bold_line_style(RGBColor(210, 210, 210))
             .draw()
-            .map_err(|e| failed(&e))?;
-        let mut legend = false;
-        for (k, series) in self.series.iter().enumerate() {
-            let [r, g, b] = series.colour.unwrap_or(PALETTE[k % PALETTE.len()]);
-            let colour = RGBColor(r, g, b);
-            let points: Vec<(f64, f64)> = series
-                .points
-                .iter()
-                .copied()
-                .filter(|&(x, y)| self.x.shows(x) && self.y.shows(y))
-                .collect();
-            let line = colour.stroke_width(2);
-            let drawn = match series.mark {
-                Mark::Line | Mark::LinePoints => chart
-                    .draw_series(LineSeries::new(points.iter().copied(), line))
-                    .map_err(|e| failed(&e))?,
-                Mark::Dashed => chart
-                    .draw_series(DashedLineSeries::new(points.iter().copied(), 8, 5, line))
-                    .map_err(|e| failed(&e))?,
-                Mark::Points => chart
-                    .draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))
-                    .map_err(|e| failed(&e))?,
-            };
-            if !series.label.is_empty() {
-                legend = true;
-                let dot = series.mark == Mark::Points;
-                drawn.label(&series.label).legend(move |(x, y)| {
-                    if dot {
-                        Circle::new((x + 8, y), 4, colour.filled()).into_dyn()
-                    } else {
-                        PathElement::new(vec![(x, y), (x + 16, y)], line).into_dyn()
-                    }
-                });
-            }
-            if series.mark == Mark::LinePoints {
-                chart
-                    .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-                    .map_err(|e| failed(&e))?;
-            }
+            .map_err(|e| failed(&e))
+    }
+
+    /// Draws `series`, the `k`-th (its colour, or the palette's `k`-th), keeping the points
+    /// the axes show, and gives it a legend entry when it has a label. `true` when it has
+    /// one.
+    fn draw_series<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut Plot<'a, DB>,
+        k: usize,
+        series: &Series,
+    ) -> Result<bool, ChartError> {
+        let [r, g, b] = series.colour.unwrap_or(PALETTE[k % PALETTE.len()]);
+        let colour = RGBColor(r, g, b);
+        let points: Vec<(f64, f64)> = series
+            .points
+            .iter()
+            .copied()
+            .filter(|&(x, y)| self.x.shows(x) && self.y.shows(y))
+            .collect();
+        let line = colour.stroke_width(2);
+        let drawn = match series.mark {
+            Mark::Line | Mark::LinePoints => chart
+                .draw_series(LineSeries::new(points.iter().copied(), line))
+                .map_err(|e| failed(&e))?,
+            Mark::Dashed => chart
+                .draw_series(DashedLineSeries::new(points.iter().copied(), 8, 5, line))
+                .map_err(|e| failed(&e))?,
+            Mark::Points => chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+                .map_err(|e| failed(&e))?,
+        };
+        let labelled = !series.label.is_empty();
+        if labelled {
+            let dot = series.mark == Mark::Points;
+            drawn.label(&series.label).legend(move |(x, y)| {
+                if dot {
+                    Circle::new((x + 8, y), 4, colour.filled()).into_dyn()
+                } else {
+                    PathElement::new(vec![(x, y), (x + 16, y)], line).into_dyn()
+                }
+            });
         }
-        if legend {
+        if series.mark == Mark::LinePoints {
             chart
-                .configure_series_labels()
-                .position(
-                    match self.legend.unwrap_or_else(|| self.emptiest_corner()) {
-                        Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-                        Corner::UpperRight => SeriesLabelPosition::UpperRight,
-                        Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-                        Corner::LowerRight => SeriesLabelPosition::LowerRight,
-                    },
-                )
-                .label_font(font(14))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(160, 160, 160))
-                .draw()
+                .draw_series(points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
                 .map_err(|e| failed(&e))?;
         }
-        root.present().map_err(|e| failed(&e))
+        Ok(labelled)
+    }
+
+    /// Draws the legend box in the chosen corner (or the emptiest one).
+    fn draw_legend<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut Plot<'a, DB>,
+    ) -> Result<(), ChartError> {
+        chart
+            .configure_series_labels()
+            .position(
+                match self.legend.unwrap_or_else(|| self.emptiest_corner()) {
+                    Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+                    Corner::UpperRight => SeriesLabelPosition::UpperRight,
+                    Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+                    Corner::LowerRight => SeriesLabelPosition::LowerRight,
+                },
+            )
+            .label_font(font(14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .draw()
+            .map_err(|e| failed(&e))
     }
 
     /// The corner where the legend's box (estimated from its entries) covers the fewest
@@ -443,6 +468,19 @@ impl Chart {
             range(&self.y, points.iter().map(|p| p.1).collect()),
         )
     }
+}
+
+/// A chart's drawing context: the plot area with its two axes.
+type Plot<'a, DB> = ChartContext<'a, DB, Cartesian2d<AxisCoord, AxisCoord>>;
+
+/// The text font of a chart at `size` points.
+fn font(size: u32) -> FontDesc<'static> {
+    (FAMILY, size).into_font()
+}
+
+/// A drawing error of plotters as a [`ChartError`].
+fn failed(e: &dyn std::fmt::Display) -> ChartError {
+    ChartError::Draw(e.to_string())
 }
 
 /// Registers the embedded font with plotters (once; later calls do nothing).

@@ -231,23 +231,11 @@ pub fn settle(
     let offsets = &scene.bodies[0].offsets;
     let size = 1.0 + offsets.iter().map(|d| d.norm()).fold(0.0, f64::max);
     let force = g * offsets.len() as f64;
-    let terminal = match &scene.rung1 {
-        Some(cache) => Some(terminal_states(
-            &cache.mobility,
-            &force,
-            size,
-            &TerminalOptions { seeds: o.seeds },
-        )?),
-        None => None,
-    };
+    let terminal = terminal_analysis(&scene, &force, size, o.seeds)?;
     let time_scale = terminal
         .as_ref()
         .and_then(TerminalStates::slowest_time_scale);
-    let t_end = o.t_end.unwrap_or_else(|| {
-        time_scale.map_or(DEFAULT_T_END, |t| {
-            (T_END_TIME_SCALES * t).clamp(DEFAULT_T_END, MAX_DEFAULT_T_END)
-        })
-    });
+    let t_end = o.t_end.unwrap_or_else(|| default_t_end(time_scale));
     if !o.integrate {
         let (Some(analysis), Some(cache)) = (terminal, &scene.rung1) else {
             return Err(SettleError::Options(
@@ -256,53 +244,90 @@ pub fn settle(
         };
         return Ok(fixed_point_summary(analysis, &cache.mobility, &force, &g));
     }
-    let window = o
-        .window_time
-        .unwrap_or(time_scale.map_or(FALLBACK_WINDOW, |t| RELAXATION_WINDOWS * t))
-        .max(MIN_WINDOW_STEPS * o.dt);
+    let window = stop_window(o, time_scale);
     let template = scene.clone();
     let (samples, t_stationary) = integrate(&mut scene, o, t_end, window, size)?;
-    if let Some(analysis) = terminal {
-        let confirmations = match analysis.every_orientation_steady {
-            true => Vec::new(),
-            false => confirm(&template, &analysis, o, t_end, window, size)?,
-        };
-        let run = StepRun {
-            t_end,
-            window,
-            time_scale,
+    let confirmations = match &terminal {
+        Some(analysis) if !analysis.every_orientation_steady => {
+            confirm(&template, analysis, o, t_end, window, size)?
+        }
+        _ => Vec::new(),
+    };
+    let run = StepRun {
+        t_end,
+        window,
+        time_scale,
+        size,
+        t_stationary,
+        samples,
+    };
+    Ok(match terminal {
+        Some(analysis) => confirmed_summary(analysis, confirmations, run, &g, o.tolerance),
+        None => stationary_summary(run, &g),
+    })
+}
+
+/// The terminal-state analysis of the scene's one body under `force` (`size`: its
+/// bounding radius plus one), when the scene has the rung-1 mobility it needs (free space);
+/// `None` otherwise.
+fn terminal_analysis(
+    scene: &Scene,
+    force: &Vector3<f64>,
+    size: f64,
+    seeds: usize,
+) -> Result<Option<TerminalStates>, SettleError> {
+    Ok(match &scene.rung1 {
+        Some(cache) => Some(terminal_states(
+            &cache.mobility,
+            force,
             size,
-            t_stationary,
-            samples,
-        };
-        return Ok(confirmed_summary(
-            analysis,
-            confirmations,
-            run,
-            &g,
-            o.tolerance,
-        ));
-    }
-    // No terminal-state analysis (a periodic cell): stationarity alone decides.
-    let last = *samples.last().expect("at least the initial sample");
-    let steps = samples.len() - 1;
+            &TerminalOptions { seeds },
+        )?),
+        None => None,
+    })
+}
+
+/// The horizon when none is given: [`T_END_TIME_SCALES`] slowest time scales of the
+/// terminal-state analysis, kept within `[DEFAULT_T_END, MAX_DEFAULT_T_END]`;
+/// [`DEFAULT_T_END`] without an analysis.
+fn default_t_end(time_scale: Option<f64>) -> f64 {
+    time_scale.map_or(DEFAULT_T_END, |t| {
+        (T_END_TIME_SCALES * t).clamp(DEFAULT_T_END, MAX_DEFAULT_T_END)
+    })
+}
+
+/// The stop window: `window_time`, else [`RELAXATION_WINDOWS`] slowest time scales
+/// ([`FALLBACK_WINDOW`] without an analysis), at least [`MIN_WINDOW_STEPS`] steps.
+fn stop_window(o: &SettleOptions, time_scale: Option<f64>) -> f64 {
+    o.window_time
+        .unwrap_or(time_scale.map_or(FALLBACK_WINDOW, |t| RELAXATION_WINDOWS * t))
+        .max(MIN_WINDOW_STEPS * o.dt)
+}
+
+/// The summary of a stepped run without a terminal-state analysis (a periodic cell):
+/// stationarity alone decides, and the motion reported is the last sample's.
+fn stationary_summary(run: StepRun, g: &Vector3<f64>) -> SettleSummary {
+    let last = *run.samples.last().expect("at least the initial sample");
+    let steps = run.samples.len() - 1;
     let (v_b, w_b) = last.body_frame();
-    Ok(SettleSummary {
-        converged: t_stationary.is_some(),
-        reason: t_stationary
+    let (t_end, window) = (run.t_end, run.window);
+    SettleSummary {
+        converged: run.t_stationary.is_some(),
+        reason: run
+            .t_stationary
             .is_none()
             .then(|| format!("not stationary within t_end = {t_end} a/u0 (window {window} a/u0)")),
-        motion: SteadyMotion::new(&last.orientation, &v_b, &w_b, &g, size),
+        motion: SteadyMotion::new(&last.orientation, &v_b, &w_b, g, run.size),
         orientation: last.orientation,
         terminal: None,
         reached: None,
         window: Some(window),
         fixed_point_deviation: None,
         confirmations: Vec::new(),
-        t_stationary,
+        t_stationary: run.t_stationary,
         steps,
-        samples,
-    })
+        samples: run.samples,
+    }
 }
 
 /// What the time-stepping part of [`settle`] produced, with the horizons it ran under.

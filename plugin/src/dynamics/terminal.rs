@@ -323,6 +323,50 @@ pub fn terminal_states(
     size: f64,
     options: &TerminalOptions,
 ) -> Result<TerminalStates, TerminalError> {
+    let strength = check_inputs(mobility, force, size, options)?;
+    let m = mobility.matrix();
+    let body = SteadyKinematics {
+        a: m.fixed_view::<3, 3>(0, 0).into_owned(),
+        c: m.fixed_view::<3, 3>(3, 0).into_owned(),
+        g: force / strength,
+        strength,
+        size,
+    };
+    let (c, g) = (body.c, body.g);
+    let mu = c.trace() / 3.0;
+    if (c - Matrix3::identity() * mu).norm() * size <= ISOTROPIC_COUPLING * body.a.norm() {
+        let zero = Complex::new(0.0, 0.0);
+        let mut start = body.state(g, mu, Stability::Neutral, [zero; 2]);
+        start.basin_fraction = 1.0;
+        return Ok(TerminalStates {
+            states: vec![start],
+            every_orientation_steady: true,
+            unresolved_fraction: 0.0,
+            seeds: options.seeds,
+        });
+    }
+    let mut states = body.steady_states()?;
+    let unresolved = basins(&c, strength, &mut states, options.seeds);
+    states.sort_by(|x, y| {
+        let key = |s: &TerminalState| (s.stability != Stability::Stable, -s.basin_fraction);
+        key(x).partial_cmp(&key(y)).expect("finite fractions")
+    });
+    Ok(TerminalStates {
+        states,
+        every_orientation_steady: false,
+        unresolved_fraction: unresolved,
+        seeds: options.seeds,
+    })
+}
+
+/// Refuses a zero or non-finite force, no seeds, a size that is not positive or a
+/// mobility with a non-finite entry; returns the force's strength `|F|`.
+fn check_inputs(
+    mobility: &BodyFrameMobility,
+    force: &Vector3<f64>,
+    size: f64,
+    options: &TerminalOptions,
+) -> Result<f64, TerminalError> {
     let strength = force.norm();
     if !(strength.is_finite() && strength > 0.0) {
         return Err(TerminalError::BadForce([force.x, force.y, force.z]));
@@ -335,17 +379,37 @@ pub fn terminal_states(
             "the body size must be positive, got {size}"
         )));
     }
-    let m = mobility.matrix();
-    if m.iter().any(|x| !x.is_finite()) {
+    if mobility.matrix().iter().any(|x| !x.is_finite()) {
         return Err(TerminalError::NotFinite);
     }
-    let g = force / strength;
-    let a: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    let c: Matrix3<f64> = m.fixed_view::<3, 3>(3, 0).into_owned();
-    let state = |n: Vector3<f64>, lambda: f64, stability, eigenvalues| {
-        let orientation = turn_onto(&n, &g);
-        let v_b = a * n * strength;
-        let w_b = c * n * strength;
+    Ok(strength)
+}
+
+/// What the steady motions of one body depend on: the blocks `A` (force to velocity) and
+/// `C` (force to angular velocity) of its body-frame mobility, the unit force direction
+/// `g` (world frame), the force's strength `|F|` and the body's size.
+struct SteadyKinematics {
+    a: Matrix3<f64>,
+    c: Matrix3<f64>,
+    g: Vector3<f64>,
+    strength: f64,
+    size: f64,
+}
+
+impl SteadyKinematics {
+    /// The steady state with gravity along the body-frame unit vector `n` (`C n = lambda n`):
+    /// the body turned so that `n` points along `g`, moving with `V_b = A n |F|`,
+    /// `W_b = C n |F|`; its basin is not yet known (fraction 0).
+    fn state(
+        &self,
+        n: Vector3<f64>,
+        lambda: f64,
+        stability: Stability,
+        eigenvalues: [Complex<f64>; 2],
+    ) -> TerminalState {
+        let orientation = turn_onto(&n, &self.g);
+        let v_b = self.a * n * self.strength;
+        let w_b = self.c * n * self.strength;
         TerminalState {
             gravity_body: n,
             coupling_eigenvalue: lambda,
@@ -354,52 +418,37 @@ pub fn terminal_states(
             velocity_body: v_b,
             angular_velocity_body: w_b,
             orientation,
-            motion: SteadyMotion::new(&orientation, &v_b, &w_b, &g, size),
+            motion: SteadyMotion::new(&orientation, &v_b, &w_b, &self.g, self.size),
             basin_fraction: 0.0,
         }
-    };
-    let mu = c.trace() / 3.0;
-    if (c - Matrix3::identity() * mu).norm() * size <= ISOTROPIC_COUPLING * a.norm() {
-        let zero = Complex::new(0.0, 0.0);
-        let mut start = state(g, mu, Stability::Neutral, [zero; 2]);
-        start.basin_fraction = 1.0;
-        return Ok(TerminalStates {
-            states: vec![start],
-            every_orientation_steady: true,
-            unresolved_fraction: 0.0,
-            seeds: options.seeds,
-        });
     }
-    let mut states: Vec<TerminalState> = Vec::new();
-    let scale = c.norm();
-    for estimate in c.complex_eigenvalues().iter() {
-        if estimate.im.abs() > 1e-9 * scale {
-            continue;
-        }
-        let (n, lambda) = refine_eigenpair(&c, estimate.re)?;
-        for n in [n, -n] {
-            if states.iter().any(|s| (s.gravity_body - n).norm() < 1e-8) {
+
+    /// The steady states: both unit eigenvectors `+-n` of each real eigenvalue of `C`
+    /// (refined by Newton), each classified by the eigenvalues of the linearised
+    /// orientation dynamics about it; [`TerminalError::NoSteadyState`] when `C` has none.
+    fn steady_states(&self) -> Result<Vec<TerminalState>, TerminalError> {
+        let c = &self.c;
+        let mut states: Vec<TerminalState> = Vec::new();
+        let scale = c.norm();
+        for estimate in c.complex_eigenvalues().iter() {
+            if estimate.im.abs() > 1e-9 * scale {
                 continue;
             }
-            let eigenvalues = jacobian_eigenvalues(&c, &n, lambda, strength);
-            let stability = classify(&eigenvalues, strength * scale);
-            states.push(state(n, lambda, stability, eigenvalues));
+            let (n, lambda) = refine_eigenpair(c, estimate.re)?;
+            for n in [n, -n] {
+                if states.iter().any(|s| (s.gravity_body - n).norm() < 1e-8) {
+                    continue;
+                }
+                let eigenvalues = jacobian_eigenvalues(c, &n, lambda, self.strength);
+                let stability = classify(&eigenvalues, self.strength * scale);
+                states.push(self.state(n, lambda, stability, eigenvalues));
+            }
         }
+        if states.is_empty() {
+            return Err(TerminalError::NoSteadyState);
+        }
+        Ok(states)
     }
-    if states.is_empty() {
-        return Err(TerminalError::NoSteadyState);
-    }
-    let unresolved = basins(&c, strength, &mut states, options.seeds);
-    states.sort_by(|x, y| {
-        let key = |s: &TerminalState| (s.stability != Stability::Stable, -s.basin_fraction);
-        key(x).partial_cmp(&key(y)).expect("finite fractions")
-    });
-    Ok(TerminalStates {
-        states,
-        every_orientation_steady: false,
-        unresolved_fraction: unresolved,
-        seeds: options.seeds,
-    })
 }
 
 /// The smallest rotation `Q` with `Q n = g` (a half turn about an axis normal to `n` when

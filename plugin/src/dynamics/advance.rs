@@ -100,45 +100,16 @@ pub fn advance_observed(
     }
     prepare(scene, &options.sd, options.coupling)?;
     let mut f0 = run.eval(scene, &poses(scene))?;
-    loop {
-        let planned = match options.integrator {
-            Integrator::Bs32 => scene.adaptive_step.unwrap_or(options.dt).min(options.dt),
-            _ => options.dt,
-        };
-        let remaining = t_end - scene.time;
-        if remaining <= 1e-9 * planned {
-            break;
-        }
-        // A remainder within rounding of the planned step is the planned step, so that a
-        // host advancing by `dt` per call keeps the Adams history.
-        let last = remaining <= planned * (1.0 + 1e-9);
-        let h = if last && remaining < planned * (1.0 - 1e-9) {
-            remaining
-        } else {
-            planned
-        };
+    while let Some((h, last)) = next_step(scene, options, t_end) {
         let Some((step, end, theta)) = run.attempt(scene, &f0, h)? else {
             continue;
         };
-        let p0 = poses(scene);
-        for (body, pose) in scene.bodies.iter_mut().zip(&step.poses) {
-            body.centre = pose.x;
-            body.orientation = pose.q;
-        }
-        scene.time = if theta == 1.0 && last {
+        let time = if theta == 1.0 && last {
             t_end
         } else {
             scene.time + h * theta
         };
-        run.report.steps += 1;
-        run.track_history(scene, (&p0, &f0), (&step.poses, &end), h, theta);
-        if let Some(cell) = &cell {
-            wrap_scene(scene, cell);
-        }
-        if let (Integrator::Bs32, Some(error)) = (options.integrator, step.error) {
-            let grow = (0.9 * (options.tolerance / error.max(1e-300)).cbrt()).clamp(0.2, 5.0);
-            scene.adaptive_step = Some((h * theta * grow).min(options.dt));
-        }
+        run.accept(scene, &step, (&f0, &end), h, theta, time);
         f0 = end;
         let events = run.report.events.len();
         if run.contacts_now(scene)?.is_break() {
@@ -155,6 +126,29 @@ pub fn advance_observed(
         }
     }
     Ok(run.finish(scene, start))
+}
+
+/// The next step from `scene.time` towards `t_end`: its length (`dt`, or the adaptive
+/// step of BS3(2) when shorter; the remainder when shorter still) and whether it is the
+/// last. `None` when `t_end` is reached (within `1e-9` of a planned step).
+fn next_step(scene: &Scene, options: &AdvanceOptions, t_end: f64) -> Option<(f64, bool)> {
+    let planned = match options.integrator {
+        Integrator::Bs32 => scene.adaptive_step.unwrap_or(options.dt).min(options.dt),
+        _ => options.dt,
+    };
+    let remaining = t_end - scene.time;
+    if remaining <= 1e-9 * planned {
+        return None;
+    }
+    // A remainder within rounding of the planned step is the planned step, so that a
+    // host advancing by `dt` per call keeps the Adams history.
+    let last = remaining <= planned * (1.0 + 1e-9);
+    let h = if last && remaining < planned * (1.0 - 1e-9) {
+        remaining
+    } else {
+        planned
+    };
+    Some((h, last))
 }
 
 /// A step tried from the current state.
@@ -434,6 +428,43 @@ impl Run<'_> {
             }),
             gap: closest.map_or(f64::NAN, |g| g.gap),
         })
+    }
+
+    /// Moves `scene` to the accepted `step`, the fraction `theta` of a step `h`, ending at
+    /// `time` with `velocities` (at its start and its end): counts it, keeps or drops the
+    /// Adams history, wraps the bodies into the cell, and sizes the next BS3(2) step from
+    /// the step's error estimate (Hairer, Norsett & Wanner I, II.4: safety 0.9, factor in
+    /// `[0.2, 5]`, at most `dt`).
+    fn accept(
+        &mut self,
+        scene: &mut Scene,
+        step: &Step,
+        velocities: (&[Twist], &[Twist]),
+        h: f64,
+        theta: f64,
+        time: f64,
+    ) {
+        let p0 = poses(scene);
+        for (body, pose) in scene.bodies.iter_mut().zip(&step.poses) {
+            body.centre = pose.x;
+            body.orientation = pose.q;
+        }
+        scene.time = time;
+        self.report.steps += 1;
+        self.track_history(
+            scene,
+            (&p0, velocities.0),
+            (&step.poses, velocities.1),
+            h,
+            theta,
+        );
+        if let Some(cell) = &self.cell {
+            wrap_scene(scene, cell);
+        }
+        if let (Integrator::Bs32, Some(error)) = (self.o.integrator, step.error) {
+            let grow = (0.9 * (self.o.tolerance / error.max(1e-300)).cbrt()).clamp(0.2, 5.0);
+            scene.adaptive_step = Some((h * theta * grow).min(self.o.dt));
+        }
     }
 
     /// Keeps the Adams history: a full step at the planned spacing extends it, anything

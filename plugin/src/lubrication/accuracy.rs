@@ -31,24 +31,17 @@ fn scale(values: &[f64], v: f64) -> f64 {
 /// Order of the reference recurrences (solved at test time).
 const REFERENCE_ORDER: usize = 600;
 
-/// Error table. The truncation error of the remainder series falls like `M^-3` with the
-/// number `M` of terms (its coefficients decay like `m^-3`, modulated), so the error of the
-/// shipped order is estimated as `|F_shipped - F_ref| / (1 - (ORDER/REFERENCE_ORDER)^3)`
-/// with `F_ref` from the reference recurrences (an underestimate where the convergence is
-/// slower or oscillates, as for `Y^M_12`, whose estimate here is ~10x too small: see
-/// [`ym12_against_order_800`]). Prints the relative error (against [`scale`]) and the
-/// absolute error in engine units, and the cost of one [`super::resistance_scalars`] call.
-/// Asserts relative and absolute errors below 1e-4 for all functions.
-#[test]
-#[ignore = "slow (order-600 recurrences, ~1 min); prints the error table"]
-fn error_table() {
-    let sols = solutions_to(REFERENCE_ORDER);
-    let factor = 1.0 / (1.0 - (ORDER as f64 / REFERENCE_ORDER as f64).powi(3));
-    let mut worst_rel: f64 = 0.0;
-    let mut worst_abs: f64 = 0.0;
+/// One function's estimated errors of the shipped order at [`SEPARATIONS`]: its name, the
+/// relative errors (against [`scale`]) and the absolute ones (engine units).
+type ErrorRow = (&'static str, Vec<f64>, Vec<f64>);
+
+/// The estimated errors of every shipped function against the reference `sols` (order
+/// [`REFERENCE_ORDER`]), each difference times the truncation `factor` (see
+/// [`error_table`]).
+fn estimated_errors(sols: &[super::recurrence::Solution], factor: f64) -> Vec<ErrorRow> {
     let mut rows = Vec::new();
     for (k, p) in PROBLEMS.iter().enumerate() {
-        let reference = forms(p, &sols, REFERENCE_ORDER);
+        let reference = forms(p, sols, REFERENCE_ORDER);
         for half in 0..2 {
             let i = 2 * k + half;
             let f = &reference[half];
@@ -64,11 +57,15 @@ fn error_table() {
                 rel.push(err / scale(&vals, vals[j]));
                 abs.push(err * p.scale);
             }
-            worst_rel = rel.iter().fold(worst_rel, |a, &b| a.max(b));
-            worst_abs = abs.iter().fold(worst_abs, |a, &b| a.max(b));
             rows.push((NAMES[i], rel, abs));
         }
     }
+    rows
+}
+
+/// Prints the relative and the absolute error tables, a row per function and a column
+/// per separation.
+fn print_error_tables(rows: &[ErrorRow]) {
     for (title, pick) in [("relative", 0), ("absolute (engine units)", 1)] {
         println!("estimated {title} error, order {ORDER} (reference order {REFERENCE_ORDER})");
         print!("{:>6}", "s =");
@@ -76,7 +73,7 @@ fn error_table() {
             print!(" {s:>8}");
         }
         println!();
-        for (name, rel, abs) in &rows {
+        for (name, rel, abs) in rows {
             print!("{name:>6}");
             for v in if pick == 0 { rel } else { abs } {
                 print!(" {v:>8.1e}");
@@ -84,7 +81,12 @@ fn error_table() {
             println!();
         }
     }
-    println!("worst relative {worst_rel:.2e}, worst absolute {worst_abs:.2e}");
+}
+
+/// Prints what the shipped functions cost: solving the order-[`ORDER`] recurrences once,
+/// one [`super::resistance_scalars`] call (near contact and over the whole range) and one
+/// [`super::pair_resistance`] call (wall-clock times of this run, for information only).
+fn print_costs() {
     let t0 = std::time::Instant::now();
     let _ = solutions_to(ORDER);
     println!(
@@ -116,6 +118,32 @@ fn error_table() {
         "pair_resistance: {:.2} us per call (checksum {acc:.3e})",
         t0.elapsed().as_secs_f64() / 20_000.0 * 1e6
     );
+}
+
+/// Error table. The truncation error of the remainder series falls like `M^-3` with the
+/// number `M` of terms (its coefficients decay like `m^-3`, modulated), so the error of the
+/// shipped order is estimated as `|F_shipped - F_ref| / (1 - (ORDER/REFERENCE_ORDER)^3)`
+/// with `F_ref` from the reference recurrences (an underestimate where the convergence is
+/// slower or oscillates, as for `Y^M_12`, whose estimate here is ~10x too small: see
+/// [`ym12_against_order_800`]). Prints the relative error (against [`scale`]) and the
+/// absolute error in engine units, and the cost of one [`super::resistance_scalars`] call.
+/// Asserts relative and absolute errors below 1e-4 for all functions.
+#[test]
+#[ignore = "slow (order-600 recurrences, ~1 min); prints the error table"]
+fn error_table() {
+    let sols = solutions_to(REFERENCE_ORDER);
+    let factor = 1.0 / (1.0 - (ORDER as f64 / REFERENCE_ORDER as f64).powi(3));
+    let rows = estimated_errors(&sols, factor);
+    let worst = |pick: fn(&ErrorRow) -> &Vec<f64>| {
+        rows.iter()
+            .flat_map(|row| pick(row).iter())
+            .fold(0.0f64, |a, &b| a.max(b))
+    };
+    let worst_rel = worst(|row| &row.1);
+    let worst_abs = worst(|row| &row.2);
+    print_error_tables(&rows);
+    println!("worst relative {worst_rel:.2e}, worst absolute {worst_abs:.2e}");
+    print_costs();
     assert!(
         worst_abs < 1e-4,
         "worst estimated absolute error {worst_abs:.2e}"

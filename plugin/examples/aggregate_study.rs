@@ -15,22 +15,32 @@ use easd::render::depth_view;
 use easd::stokesian::{drag_along, SdOptions, StokesianSystem};
 use nalgebra::Vector3;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+type Result<T> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let out = PathBuf::from(args.get(1).map_or("docs/figures", String::as_str));
     let seeds: u64 = args.get(2).map_or(Ok(6), |s| s.parse())?;
     std::fs::create_dir_all(&out)?;
     let options = DlcaOptions::default();
+    ensemble_dimension_study(&out, seeds, &options)?;
+    picture(&out, &options)?;
+    posdrag_against_sd(&out, seeds, &options)?;
+    std::io::stdout().flush()?;
+    Ok(())
+}
 
-    // Ensemble: N against R_gyr.
+/// N against R_gyr over `seeds` DLCA aggregates per size: writes `dlca_rgyr.csv` and the
+/// chart with the fitted power law, prints the fit.
+fn ensemble_dimension_study(out: &Path, seeds: u64, options: &DlcaOptions) -> Result<()> {
     let sizes = [16usize, 32, 64, 128, 256];
     let mut ensemble = Vec::new();
     let mut csv = String::from("n,seed,rgyr\n");
     for &n in &sizes {
         for seed in 0..seeds {
-            let aggregate = dlca(n, 1000 * n as u64 + seed, &options)?;
+            let aggregate = dlca(n, 1000 * n as u64 + seed, options)?;
             csv.push_str(&format!("{n},{seed},{}\n", radius_of_gyration(&aggregate)));
             ensemble.push(aggregate);
         }
@@ -65,21 +75,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Mark::Dashed,
     ))
     .save(&out.join("dlca_rgyr.svg"))?;
+    Ok(())
+}
 
-    // Picture of one aggregate.
-    let picture = dlca(64, 64_000, &options)?;
+/// The depth-coloured view of one DLCA aggregate of 64 spheres (`dlca64.png`).
+fn picture(out: &Path, options: &DlcaOptions) -> Result<()> {
+    let picture = dlca(64, 64_000, options)?;
     let image = depth_view(&picture, &-Vector3::z(), 600);
     let file = std::fs::File::create(out.join("dlca64.png"))?;
     image.write_png(std::io::BufWriter::new(file))?;
+    Ok(())
+}
 
-    // posdrag against SD (sd-fts, body held without rotation in the predicted orientation,
-    // translating along the settling direction -y).
+/// posdrag against SD (sd-fts, body held without rotation in the predicted orientation,
+/// translating along the settling direction -y) over `seeds` DLCA aggregates of 16, 32
+/// and 64 spheres: writes `posdrag_vs_sd.csv`, prints the error statistics.
+fn posdrag_against_sd(out: &Path, seeds: u64, options: &DlcaOptions) -> Result<()> {
     let g = -Vector3::y();
     let mut csv = String::from("n,seed,posdrag_drag,sd_drag,relative_error\n");
     let mut errors = Vec::new();
     for &n in &[16usize, 32, 64] {
         for seed in 0..seeds {
-            let aggregate = dlca(n, 1000 * n as u64 + seed, &options)?;
+            let aggregate = dlca(n, 1000 * n as u64 + seed, options)?;
             let prediction = posdrag(&aggregate, &g)?;
             let settled: Vec<_> = aggregate
                 .iter()
@@ -106,6 +123,5 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         100.0 * errors[errors.len() / 2],
         100.0 * errors[errors.len() - 1]
     );
-    std::io::stdout().flush()?;
     Ok(())
 }

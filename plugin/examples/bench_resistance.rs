@@ -28,6 +28,7 @@ use easd::mobility::{grand_mobility, grand_mobility_lower, Truncation};
 use easd::stokesian::{
     CorrectionTable, FarField, Model, NearFieldOptions, PairEvaluation, SdOptions, StokesianSystem,
 };
+use nalgebra::Vector3;
 use std::process::Command;
 
 /// Child: time one case and print `seconds peak_mib [gflops]`.
@@ -35,91 +36,118 @@ fn child(case: &str, n: usize, repeats: usize) {
     let positions = random_cluster(n, 2012 + n as u64, 0.0, 0.0);
     let order = 11 * n;
     let cube = (order as f64).powi(3);
-    if case == "cholesky-faer" {
-        let lower = grand_mobility_lower(&positions, Truncation::Fts);
-        let seconds = best_of(repeats, || DenseCholesky::factor(lower.clone()).is_ok());
-        // The copy of the matrix is timed too: 8 n^2 bytes, under 2 % of the flops' time.
-        println!(
-            "{seconds} {} {}",
-            peak_memory_mib(),
-            cube / 3.0 / seconds / 1e9
-        );
-        return;
-    }
-    if case == "correction-table" {
-        let seconds = best_of(repeats, CorrectionTable::build);
-        println!("{seconds} {}", peak_memory_mib());
-        return;
-    }
-    if case == "dgemm-faer" {
-        let a = faer::Mat::<f64>::from_fn(order, order, |i, j| ((i * 7 + j * 3) % 11) as f64);
-        let mut c = faer::Mat::<f64>::zeros(order, order);
-        let seconds = best_of(repeats, || {
-            faer::linalg::matmul::matmul(
-                c.as_mut(),
-                faer::Accum::Replace,
-                a.as_ref(),
-                a.as_ref(),
-                1.0,
-                faer::get_global_parallelism(),
-            )
-        });
-        println!(
-            "{seconds} {} {}",
-            peak_memory_mib(),
-            2.0 * cube / seconds / 1e9
-        );
-        return;
-    }
-    let seconds = if let Some(solver) = case.strip_prefix("far-field-") {
-        // Assembly and Cholesky factorisation of the F/T/S grand mobility.
-        match solver {
-            "faer" => best_of(repeats, || {
-                FarField::new(&positions, Truncation::Fts).is_ok()
-            }),
-            _ => best_of(repeats, || {
-                let m = grand_mobility(&positions, Truncation::Fts);
-                let dense = nalgebra::DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
-                dense.cholesky().is_some()
-            }),
+    match case {
+        "cholesky-faer" => {
+            let seconds = cholesky_seconds(&positions, repeats);
+            println!(
+                "{seconds} {} {}",
+                peak_memory_mib(),
+                cube / 3.0 / seconds / 1e9
+            );
         }
-    } else if let Some(model) = case.strip_suffix("-mobility") {
-        // One load on one body: the body velocities from R_body xi = F (the resistance,
-        // then a 6x6 Cholesky solve).
-        let model: Model = model.parse().expect("model name");
-        let config = Configuration::single_body(positions).expect("valid aggregate");
-        let options = SdOptions {
-            model,
-            ..SdOptions::default()
-        };
-        let load = [0.0, 0.0, -1.0, 0.0, 0.0, 0.0];
-        best_of(repeats, || {
-            StokesianSystem::new(&config, &options)
-                .expect("SD")
-                .body_velocities(&load)
-        })
-    } else {
-        let (model, evaluation) = match case.strip_suffix("-direct") {
-            Some(model) => (model, PairEvaluation::Direct),
-            None => (case, PairEvaluation::Tabulated),
-        };
-        let model: Model = model.parse().expect("model name");
-        let config = Configuration::single_body(positions).expect("valid aggregate");
-        let options = SdOptions {
-            model,
-            near_field: NearFieldOptions {
-                evaluation,
-                ..NearFieldOptions::default()
-            },
-            ..SdOptions::default()
-        };
-        best_of(repeats, || {
-            StokesianSystem::new(&config, &options)
-                .expect("SD")
-                .body_resistance()
-        })
+        "correction-table" => {
+            let seconds = best_of(repeats, CorrectionTable::build);
+            println!("{seconds} {}", peak_memory_mib());
+        }
+        "dgemm-faer" => {
+            let seconds = dgemm_seconds(order, repeats);
+            println!(
+                "{seconds} {} {}",
+                peak_memory_mib(),
+                2.0 * cube / seconds / 1e9
+            );
+        }
+        _ => {
+            let seconds = if let Some(solver) = case.strip_prefix("far-field-") {
+                far_field_seconds(solver, &positions, repeats)
+            } else if let Some(model) = case.strip_suffix("-mobility") {
+                mobility_seconds(model, positions, repeats)
+            } else {
+                resistance_seconds(case, positions, repeats)
+            };
+            println!("{seconds} {}", peak_memory_mib());
+        }
+    }
+}
+
+/// faer's Cholesky factorisation of the F/T/S grand mobility of `positions` (its lower
+/// triangle), best of `repeats`.
+fn cholesky_seconds(positions: &[Vector3<f64>], repeats: usize) -> f64 {
+    let lower = grand_mobility_lower(positions, Truncation::Fts);
+    // The copy of the matrix is timed too: 8 n^2 bytes, under 2 % of the flops' time.
+    best_of(repeats, || DenseCholesky::factor(lower.clone()).is_ok())
+}
+
+/// faer's product of two `order x order` matrices, best of `repeats`.
+fn dgemm_seconds(order: usize, repeats: usize) -> f64 {
+    let a = faer::Mat::<f64>::from_fn(order, order, |i, j| ((i * 7 + j * 3) % 11) as f64);
+    let mut c = faer::Mat::<f64>::zeros(order, order);
+    best_of(repeats, || {
+        faer::linalg::matmul::matmul(
+            c.as_mut(),
+            faer::Accum::Replace,
+            a.as_ref(),
+            a.as_ref(),
+            1.0,
+            faer::get_global_parallelism(),
+        )
+    })
+}
+
+/// Assembly and Cholesky factorisation of the F/T/S grand mobility with `solver` (`faer`,
+/// or nalgebra otherwise), best of `repeats`.
+fn far_field_seconds(solver: &str, positions: &[Vector3<f64>], repeats: usize) -> f64 {
+    match solver {
+        "faer" => best_of(repeats, || {
+            FarField::new(positions, Truncation::Fts).is_ok()
+        }),
+        _ => best_of(repeats, || {
+            let m = grand_mobility(positions, Truncation::Fts);
+            let dense = nalgebra::DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)]);
+            dense.cholesky().is_some()
+        }),
+    }
+}
+
+/// One load on one body under `model`: the body velocities from `R_body xi = F` (the
+/// resistance, then a 6x6 Cholesky solve), best of `repeats`.
+fn mobility_seconds(model: &str, positions: Vec<Vector3<f64>>, repeats: usize) -> f64 {
+    let model: Model = model.parse().expect("model name");
+    let config = Configuration::single_body(positions).expect("valid aggregate");
+    let options = SdOptions {
+        model,
+        ..SdOptions::default()
     };
-    println!("{seconds} {}", peak_memory_mib());
+    let load = [0.0, 0.0, -1.0, 0.0, 0.0, 0.0];
+    best_of(repeats, || {
+        StokesianSystem::new(&config, &options)
+            .expect("SD")
+            .body_velocities(&load)
+    })
+}
+
+/// The 6x6 rigid-body resistance under the model `case` (its pair corrections evaluated
+/// directly with the suffix `-direct`, from the tables otherwise), best of `repeats`.
+fn resistance_seconds(case: &str, positions: Vec<Vector3<f64>>, repeats: usize) -> f64 {
+    let (model, evaluation) = match case.strip_suffix("-direct") {
+        Some(model) => (model, PairEvaluation::Direct),
+        None => (case, PairEvaluation::Tabulated),
+    };
+    let model: Model = model.parse().expect("model name");
+    let config = Configuration::single_body(positions).expect("valid aggregate");
+    let options = SdOptions {
+        model,
+        near_field: NearFieldOptions {
+            evaluation,
+            ..NearFieldOptions::default()
+        },
+        ..SdOptions::default()
+    };
+    best_of(repeats, || {
+        StokesianSystem::new(&config, &options)
+            .expect("SD")
+            .body_resistance()
+    })
 }
 
 fn main() {

@@ -111,6 +111,10 @@ fn column(seed: u64) -> Scene {
     Scene::new(bodies).unwrap()
 }
 
+/// The bounding gaps of part 1 (larger bounding radii) and the `near_gap` thresholds of
+/// part 2.
+const GAPS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let out = PathBuf::from(args.next().unwrap_or_else(|| "docs/figures".into()));
@@ -119,8 +123,19 @@ fn main() {
         model: Model::SdFtsInter,
         ..SdOptions::default()
     };
-    let gaps = [0.25, 0.5, 1.0, 2.0, 4.0];
     let mut csv = String::from("part,case,near_gap,error,wall_s\n");
+    let chart = far_coupling_errors(&sd, &mut csv);
+    column_errors(&sd, scenes, &mut csv);
+    main_job_runs(&sd, &mut csv);
+    std::fs::create_dir_all(&out).expect("output folder");
+    std::fs::write(out.join("body_ladder.csv"), csv).expect("write CSV");
+    chart.save(&out.join("body_ladder.png")).expect("write PNG");
+}
+
+/// Part 1: for each pair of aggregates and each bounding gap, the worst error over eight
+/// random orientations of the body velocities with the pair coupled through its far
+/// fields only; prints the table, appends to `csv` and returns the chart.
+fn far_coupling_errors(sd: &SdOptions, csv: &mut String) -> Chart {
     let mut chart = Chart::new(
         "Body-level ladder: far coupling error",
         Axis::log("bounding-sphere gap g / larger bounding radius"),
@@ -134,7 +149,7 @@ fn main() {
         let (ra, rb) = (radius(&a), radius(&b));
         let mut row = format!("| {na} + {nb} |");
         let mut line = Vec::new();
-        for g in gaps {
+        for g in GAPS {
             let mut rng = Rng::new(5);
             let mut worst: f64 = 0.0;
             for _ in 0..8 {
@@ -145,9 +160,9 @@ fn main() {
                     body(1, &b, direction * d, random_rotation(&mut rng)),
                 ])
                 .unwrap();
-                let (dense, _) = velocities(&scene, &sd, BodyCoupling::Dense);
+                let (dense, _) = velocities(&scene, sd, BodyCoupling::Dense);
                 let ladder = BodyCoupling::Ladder { near_gap: 0.99 * g };
-                let (far, _) = velocities(&scene, &sd, ladder);
+                let (far, _) = velocities(&scene, sd, ladder);
                 worst = worst.max(error(&dense, &far));
             }
             let _ = write!(row, " {:.2}% |", 100.0 * worst);
@@ -161,20 +176,27 @@ fn main() {
     let threshold = vec![(DEFAULT_NEAR_GAP, 0.01), (DEFAULT_NEAR_GAP, 2.0)];
     chart = chart.series(Series::new("default near_gap", threshold, Mark::Dashed));
 
+    chart
+}
+
+/// Part 2: over `scenes` main-job-like columns, the worst and median error and the mean
+/// wall time of one evaluation for each near threshold, and the dense solve's wall time;
+/// prints the table and appends to `csv`.
+fn column_errors(sd: &SdOptions, scenes: u64, csv: &mut String) {
     println!(
         "\n| near_gap | worst error | median error | mean wall per evaluation |\n|---|---|---|---|"
     );
     let columns: Vec<Scene> = (1..=scenes).map(column).collect();
     let dense: Vec<(Vec<Twist>, f64)> = columns
         .iter()
-        .map(|s| velocities(s, &sd, BodyCoupling::Dense))
+        .map(|s| velocities(s, sd, BodyCoupling::Dense))
         .collect();
     let dense_wall = dense.iter().map(|d| d.1).sum::<f64>() / scenes as f64;
-    for g in gaps {
+    for g in GAPS {
         let mut errors = Vec::new();
         let mut wall = 0.0;
         for (scene, (reference, _)) in columns.iter().zip(&dense) {
-            let (twists, t) = velocities(scene, &sd, BodyCoupling::Ladder { near_gap: g });
+            let (twists, t) = velocities(scene, sd, BodyCoupling::Ladder { near_gap: g });
             wall += t / scenes as f64;
             errors.push(error(reference, &twists));
         }
@@ -191,13 +213,18 @@ fn main() {
     }
     println!("| dense | 0 | 0 | {:.2} ms |", 1e3 * dense_wall);
     let _ = writeln!(csv, "column,dense,,0,{dense_wall:.3e}");
+}
 
+/// Part 3: the main job's run of one column with the default ladder and with the dense
+/// solve: wall time (less the checks), steps, merges and the ladder's worst velocity
+/// error against the dense solve every 10th step; prints the table and appends to `csv`.
+fn main_job_runs(sd: &SdOptions, csv: &mut String) {
     println!("\n| coupling | wall | steps | merges | worst velocity error (every 10th step) |\n|---|---|---|---|---|");
     for coupling in [BodyCoupling::default(), BodyCoupling::Dense] {
         let mut scene = column(1);
         let options = AdvanceOptions {
             dt: 0.25,
-            sd,
+            sd: *sd,
             coupling,
             ..AdvanceOptions::default()
         };
@@ -209,7 +236,7 @@ fn main() {
             step += 1;
             if step % 10 == 0 && coupling != BodyCoupling::Dense {
                 let check = Instant::now();
-                let (dense, _) = velocities(state, &sd, BodyCoupling::Dense);
+                let (dense, _) = velocities(state, sd, BodyCoupling::Dense);
                 worst = worst.max(error(&dense, twists));
                 checking += check.elapsed();
             }
@@ -229,7 +256,4 @@ fn main() {
         );
         let _ = writeln!(csv, "run,{name},,{worst:.3e},{wall:.3e}");
     }
-    std::fs::create_dir_all(&out).expect("output folder");
-    std::fs::write(out.join("body_ladder.csv"), csv).expect("write CSV");
-    chart.save(&out.join("body_ladder.png")).expect("write PNG");
 }

@@ -18,7 +18,7 @@ mod common;
 use common::{lattice_scene as scene, RADIUS};
 use easd_protocol::{Client, RequestHeader, RequestKind};
 use std::io::{BufRead, BufReader, Write};
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -98,27 +98,11 @@ fn main() {
     let serve_name = name.clone();
     let service = std::thread::spawn(move || easd::service::serve(&serve_name).map(|_| ()));
     let mut other = Client::connect(&name, Duration::from_secs(60)).expect("service starts");
-    let mut child = Command::new(std::env::current_exe().expect("own path"))
-        .args(["--helper", &name, &spheres.to_string()])
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("helper starts");
-    let mut line = String::new();
-    let out = child.stdout.take().expect("piped");
-    BufReader::new(out)
-        .read_line(&mut line)
-        .expect("helper says sent");
-    assert_eq!(line.trim(), "sent");
+    let mut child = start_helper(&name, spheres);
     let sent = Instant::now() - Duration::from_millis(100);
     // Two step boundaries give the step time; the kill comes half a step after the second.
-    let boundary = |after: Instant| loop {
-        if let Some(t) = logged("step boundary", after) {
-            break t;
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    };
-    let b1 = boundary(sent);
-    let b2 = boundary(b1 + Duration::from_nanos(1));
+    let b1 = wait_for_boundary(sent);
+    let b2 = wait_for_boundary(b1 + Duration::from_nanos(1));
     let step = b2 - b1;
     println!(
         "{spheres} spheres in {} bodies: first step boundary {:.3} s after sending, the second {:.3} s later",
@@ -139,16 +123,7 @@ fn main() {
     let other_wait = asked.elapsed().as_secs_f64();
     assert_eq!(reply.status, 0);
 
-    let deadline = killed + 10 * step + Duration::from_secs(10);
-    let (cancelled, dropped) = loop {
-        let cancelled = logged("stops at its next step", killed);
-        let dropped = logged("its request was dropped", killed);
-        if let (Some(c), Some(d)) = (cancelled, dropped) {
-            break (c, d);
-        }
-        assert!(Instant::now() < deadline, "the request was not dropped");
-        std::thread::sleep(Duration::from_millis(5));
-    };
+    let (cancelled, dropped) = wait_for_drop(killed, killed + 10 * step + Duration::from_secs(10));
     let next = logged("step boundary", killed).expect("a boundary before the drop");
     let secs = |a: Instant, b: Instant| b.saturating_duration_since(a).as_secs_f64();
     println!(
@@ -162,4 +137,45 @@ fn main() {
     let header = RequestHeader::new(RequestKind::Shutdown, RADIUS, 1e-3);
     let _ = other.call_copied(header, &[], &mut || true);
     let _ = service.join();
+}
+
+/// Starts the helper process on the service `name` and waits until it says it sent its
+/// request.
+fn start_helper(name: &str, spheres: usize) -> Child {
+    let mut child = Command::new(std::env::current_exe().expect("own path"))
+        .args(["--helper", name, &spheres.to_string()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("helper starts");
+    let mut line = String::new();
+    let out = child.stdout.take().expect("piped");
+    BufReader::new(out)
+        .read_line(&mut line)
+        .expect("helper says sent");
+    assert_eq!(line.trim(), "sent");
+    child
+}
+
+/// The first step boundary logged at or after `after`, waiting for it.
+fn wait_for_boundary(after: Instant) -> Instant {
+    loop {
+        if let Some(t) = logged("step boundary", after) {
+            break t;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// When the service, after `killed`, logged the request cancelled and then dropped;
+/// panics past `deadline`.
+fn wait_for_drop(killed: Instant, deadline: Instant) -> (Instant, Instant) {
+    loop {
+        let cancelled = logged("stops at its next step", killed);
+        let dropped = logged("its request was dropped", killed);
+        if let (Some(c), Some(d)) = (cancelled, dropped) {
+            break (c, d);
+        }
+        assert!(Instant::now() < deadline, "the request was not dropped");
+        std::thread::sleep(Duration::from_millis(5));
+    }
 }

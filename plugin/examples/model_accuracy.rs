@@ -147,16 +147,57 @@ fn main() {
     let bodies = ensemble();
     let cases = cases();
     let mut csv = String::from("family,body,n,model,worst_diagonal_error,settling_error,wall_s\n");
-    // errors[case] = (diag errors, settling errors, times, worst body)
-    let mut diag: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
-    let mut settle: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
-    let mut times: Vec<Vec<f64>> = vec![Vec::new(); cases.len()];
-    let mut worst_body: Vec<(f64, String)> = vec![(0.0, String::new()); cases.len()];
-    // mp-l4's own error, extrapolated from its last two steps (geometric convergence).
-    let mut reference_error = Vec::new();
-    // The convergence rate of the ladder, |l4 - l3| / |l3 - l2|, per body.
-    let mut rates = Vec::new();
+    let mut tally = Tally::new(cases.len());
     for (family, name, p) in &bodies {
+        tally.add(&cases, family, name, p, &mut csv);
+        eprintln!("{name}: done");
+    }
+    std::fs::write(&csv_path, csv).expect("CSV written");
+    tally
+        .chart(&cases)
+        .save(&std::path::Path::new(&csv_path).with_extension("png"))
+        .expect("chart written");
+    tally.print(&cases, bodies.len());
+}
+
+/// What every case did over the bodies so far.
+struct Tally {
+    /// Worst relative error of a diagonal entry, per case and body.
+    diag: Vec<Vec<f64>>,
+    /// Relative error of the settling mobility, per case and body.
+    settle: Vec<Vec<f64>>,
+    /// Wall time of one evaluation, per case and body.
+    times: Vec<Vec<f64>>,
+    /// The worst diagonal error of each case and its body.
+    worst_body: Vec<(f64, String)>,
+    /// mp-l4's own error, extrapolated from its last two steps (geometric convergence).
+    reference_error: Vec<f64>,
+    /// The convergence rate of the ladder, |l4 - l3| / |l3 - l2|, per body.
+    rates: Vec<f64>,
+}
+
+impl Tally {
+    fn new(cases: usize) -> Self {
+        Self {
+            diag: vec![Vec::new(); cases],
+            settle: vec![Vec::new(); cases],
+            times: vec![Vec::new(); cases],
+            worst_body: vec![(0.0, String::new()); cases],
+            reference_error: Vec::new(),
+            rates: Vec::new(),
+        }
+    }
+
+    /// Evaluates every case on the body `name` (centres `p`) and records its errors
+    /// against the last case (mp-l4) and its wall time; appends its CSV rows to `csv`.
+    fn add(
+        &mut self,
+        cases: &[(String, Model, Option<f64>)],
+        family: &str,
+        name: &str,
+        p: &[Vector3<f64>],
+        csv: &mut String,
+    ) {
         let results: Vec<(DMatrix<f64>, f64)> =
             cases.iter().map(|(_, m, c)| evaluate(p, *m, *c)).collect();
         let truth = &results[cases.len() - 1].0;
@@ -173,10 +214,10 @@ fn main() {
         let before = diagonal_error(rung(Model::MpL2), rung(Model::MpL3));
         let rate = last / before;
         if before > 1e-10 {
-            rates.push(rate);
+            self.rates.push(rate);
         }
         // Exact cases (a doublet: every order agrees to rounding) have no rate.
-        reference_error.push(if before > 1e-10 && rate < 1.0 {
+        self.reference_error.push(if before > 1e-10 && rate < 1.0 {
             last * rate / (1.0 - rate)
         } else {
             last
@@ -187,72 +228,79 @@ fn main() {
                 .map(|i| ((r[(i, i)] - truth[(i, i)]) / truth[(i, i)]).abs())
                 .fold(0.0, f64::max);
             let s = ((settling(r) - s_truth) / s_truth).abs();
-            diag[k].push(d);
-            settle[k].push(s);
-            times[k].push(*t);
-            if d > worst_body[k].0 {
-                worst_body[k] = (d, name.clone());
+            self.diag[k].push(d);
+            self.settle[k].push(s);
+            self.times[k].push(*t);
+            if d > self.worst_body[k].0 {
+                self.worst_body[k] = (d, name.to_owned());
             }
-            csv += &format!(
+            *csv += &format!(
                 "{family},{name},{},{label},{d:.3e},{s:.3e},{t:.4e}\n",
                 p.len()
             );
         }
-        eprintln!("{name}: done");
     }
-    std::fs::write(&csv_path, csv).expect("CSV written");
-    let mut chart = Chart::new(
-        "Rigid-body resistance: error against cost, per body and model",
-        Axis::log("wall time of one 6x6 evaluation (s, 2 cores)"),
-        Axis::log("worst relative error of a diagonal entry (against mp-l4)"),
-    )
-    .size(900, 620);
-    for (k, (label, _, _)) in cases.iter().enumerate().take(cases.len() - 1) {
-        let points = times[k]
-            .iter()
-            .copied()
-            .zip(diag[k].iter().copied())
-            // Exact cases (errors at round-off, e.g. every model but rpy-* on a doublet)
-            // are left out of the chart: they would only stretch its axis.
-            .filter(|&(_, e)| e > 1e-8)
-            .collect();
-        chart = chart.series(Series::points(label, points));
+
+    /// Error against wall time, one marker per body, one colour per case (mp-l4 left out).
+    fn chart(&self, cases: &[(String, Model, Option<f64>)]) -> Chart {
+        let mut chart = Chart::new(
+            "Rigid-body resistance: error against cost, per body and model",
+            Axis::log("wall time of one 6x6 evaluation (s, 2 cores)"),
+            Axis::log("worst relative error of a diagonal entry (against mp-l4)"),
+        )
+        .size(900, 620);
+        for (k, (label, _, _)) in cases.iter().enumerate().take(cases.len() - 1) {
+            let points = self.times[k]
+                .iter()
+                .copied()
+                .zip(self.diag[k].iter().copied())
+                // Exact cases (errors at round-off, e.g. every model but rpy-* on a doublet)
+                // are left out of the chart: they would only stretch its axis.
+                .filter(|&(_, e)| e > 1e-8)
+                .collect();
+            chart = chart.series(Series::points(label, points));
+        }
+        chart
     }
-    chart
-        .save(&std::path::Path::new(&csv_path).with_extension("png"))
-        .expect("chart written");
-    println!(
-        "{} bodies (N = 2 ... 128); error against mp-l4; wall time of one 6x6 evaluation\n",
-        bodies.len()
-    );
-    println!("| model | median worst-diagonal error | worst (body) | median settling error | worst settling | median wall |");
-    println!("|---|---|---|---|---|---|");
-    for (k, (label, _, _)) in cases.iter().enumerate().take(cases.len() - 1) {
+
+    /// Prints the Markdown table per case, then mp-l4's extrapolated own error and the
+    /// ladder's convergence rates over the `bodies` bodies.
+    fn print(&self, cases: &[(String, Model, Option<f64>)], bodies: usize) {
+        let (diag, settle, times) = (&self.diag, &self.settle, &self.times);
+        let (reference_error, rates) = (&self.reference_error, &self.rates);
         println!(
-            "| {label} | {:.2e} | {:.2e} ({}) | {:.2e} | {:.2e} | {:.4} s |",
-            median(diag[k].clone()),
-            worst_body[k].0,
-            worst_body[k].1,
-            median(settle[k].clone()),
-            settle[k].iter().copied().fold(0.0, f64::max),
-            median(times[k].clone()),
+            "{} bodies (N = 2 ... 128); error against mp-l4; wall time of one 6x6 evaluation\n",
+            bodies
+        );
+        println!("| model | median worst-diagonal error | worst (body) | median settling error | worst settling | median wall |");
+        println!("|---|---|---|---|---|---|");
+        for (k, (label, _, _)) in cases.iter().enumerate().take(cases.len() - 1) {
+            println!(
+                "| {label} | {:.2e} | {:.2e} ({}) | {:.2e} | {:.2e} | {:.4} s |",
+                median(diag[k].clone()),
+                self.worst_body[k].0,
+                self.worst_body[k].1,
+                median(settle[k].clone()),
+                settle[k].iter().copied().fold(0.0, f64::max),
+                median(times[k].clone()),
+            );
+        }
+        let k = cases.len() - 1;
+        println!(
+            "| mp-l4 (reference) | 0 | 0 | 0 | 0 | {:.4} s |",
+            median(times[k].clone())
+        );
+        println!(
+            "\nmp-l4's own error, extrapolated from its last two steps (|l4 - l3| q/(1 - q), q = |l4 - l3|/|l3 - l2|): median {:.1e}, worst {:.1e}",
+            median(reference_error.clone()),
+            reference_error.iter().copied().fold(0.0, f64::max)
+        );
+        println!(
+            "convergence rate |l4 - l3| / |l3 - l2| over the {} bodies that are not exact at every order: median {:.2}, from {:.2} to {:.2}",
+            rates.len(),
+            median(rates.clone()),
+            rates.iter().copied().fold(f64::INFINITY, f64::min),
+            rates.iter().copied().fold(0.0, f64::max)
         );
     }
-    let k = cases.len() - 1;
-    println!(
-        "| mp-l4 (reference) | 0 | 0 | 0 | 0 | {:.4} s |",
-        median(times[k].clone())
-    );
-    println!(
-        "\nmp-l4's own error, extrapolated from its last two steps (|l4 - l3| q/(1 - q), q = |l4 - l3|/|l3 - l2|): median {:.1e}, worst {:.1e}",
-        median(reference_error.clone()),
-        reference_error.iter().copied().fold(0.0, f64::max)
-    );
-    println!(
-        "convergence rate |l4 - l3| / |l3 - l2| over the {} bodies that are not exact at every order: median {:.2}, from {:.2} to {:.2}",
-        rates.len(),
-        median(rates.clone()),
-        rates.iter().copied().fold(f64::INFINITY, f64::min),
-        rates.iter().copied().fold(0.0, f64::max)
-    );
 }

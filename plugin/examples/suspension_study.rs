@@ -44,6 +44,34 @@ fn main() -> Result<()> {
     let n: usize = args.get(2).map_or(Ok(125), |s| s.parse())?;
     std::fs::create_dir_all(&out)?;
     let start = Instant::now();
+    let speeds = sample_speeds(n, sets)?;
+    let mut csv = std::fs::File::create(out.join("random_suspension.csv"))?;
+    writeln!(
+        csv,
+        "phi,model,mean,stderr,corrected,batchelor,barnea_mizrahi,pair_theory_corrected"
+    )?;
+    println!(
+        "{n} spheres x {sets} sets per phi, {:.0} s on {} threads",
+        start.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    let [rpy, sd] = tabulate(&speeds, n, sets, &mut csv)?;
+    speed_chart(rpy, sd).save(&out.join("random_suspension.png"))?;
+    println!("chart: Sangani-Mo corrected (ratio 1; Hasimoto constant {HASIMOTO_CUBIC})");
+    Ok(())
+}
+
+/// The side of the cubic cell of `n` unit spheres at volume fraction `phi`,
+/// `L = (4 pi n / (3 phi))^(1/3)`.
+fn cell_side(n: usize, phi: f64) -> f64 {
+    (n as f64 * 4.0 * std::f64::consts::PI / (3.0 * phi)).cbrt()
+}
+
+/// The mean settling speed of each sample under each of [`MODELS`], by the index of its
+/// volume fraction in [`PHIS`]: `sets` random sequential addition samples of `n` spheres
+/// per fraction, in parallel; samples that random addition could not complete are left
+/// out.
+fn sample_speeds(n: usize, sets: usize) -> Result<Vec<(usize, Vec<f64>)>> {
     let jobs: Vec<(usize, u64)> = (0..PHIS.len())
         .flat_map(|p| (0..sets as u64).map(move |k| (p, k)))
         .collect();
@@ -51,7 +79,7 @@ fn main() -> Result<()> {
         .par_iter()
         .map(|&(p, k)| -> Result<Option<(usize, Vec<f64>)>> {
             let phi = PHIS[p];
-            let side = (n as f64 * 4.0 * std::f64::consts::PI / (3.0 * phi)).cbrt();
+            let side = cell_side(n, phi);
             let cell = PeriodicCell::cubic(side)?;
             let x = match random_suspension(n, &cell, GAP, 6_000 + 100 * p as u64 + k) {
                 Ok(x) => x,
@@ -75,23 +103,25 @@ fn main() -> Result<()> {
             Ok(Some((p, u)))
         })
         .collect::<Result<_>>()?;
-    let speeds: Vec<(usize, Vec<f64>)> = speeds.into_iter().flatten().collect();
-    let mut csv = std::fs::File::create(out.join("random_suspension.csv"))?;
-    writeln!(
-        csv,
-        "phi,model,mean,stderr,corrected,batchelor,barnea_mizrahi,pair_theory_corrected"
-    )?;
-    println!(
-        "{n} spheres x {sets} sets per phi, {:.0} s on {} threads",
-        start.elapsed().as_secs_f64(),
-        rayon::current_num_threads()
-    );
+    Ok(speeds.into_iter().flatten().collect())
+}
+
+/// Writes to `csv` and prints, per volume fraction and model, the mean speed of the
+/// samples, its standard error, its Sangani-Mo correction and the corrected pair-level
+/// theory, with Batchelor's and Barnea & Mizrahi's speeds. Returns
+/// the corrected means `(phi, U)` of each model.
+fn tabulate(
+    speeds: &[(usize, Vec<f64>)],
+    n: usize,
+    sets: usize,
+    csv: &mut impl Write,
+) -> Result<[Vec<(f64, f64)>; 2]> {
     println!(
         "phi    L      model   mean     stderr   corrected  pair-theory  Batchelor  Barnea-Mizrahi"
     );
     let mut corrected_points: [Vec<(f64, f64)>; 2] = Default::default();
     for (p, &phi) in PHIS.iter().enumerate() {
-        let side = (n as f64 * 4.0 * std::f64::consts::PI / (3.0 * phi)).cbrt();
+        let side = cell_side(n, phi);
         for (m, model) in MODELS.iter().enumerate() {
             let u: Vec<f64> = speeds
                 .iter()
@@ -136,13 +166,18 @@ fn main() -> Result<()> {
             corrected_points[m].push((phi, corrected));
         }
     }
+    Ok(corrected_points)
+}
+
+/// The chart of thesis Fig. 6.2: the corrected means of `rpy-ft` and `sd-ft` against
+/// Batchelor's line and Barnea & Mizrahi's curve.
+fn speed_chart(rpy: Vec<(f64, f64)>, sd: Vec<(f64, f64)>) -> Chart {
     let curve = |f: fn(f64) -> f64, upto: f64| -> Vec<(f64, f64)> {
         (0..=80)
             .map(|k| k as f64 * upto / 80.0)
             .map(|phi| (phi, f(phi)))
             .collect()
     };
-    let [rpy, sd] = corrected_points;
     Chart::new(
         "Random suspensions: settling speed against volume fraction",
         Axis::linear("volume fraction phi"),
@@ -160,7 +195,4 @@ fn main() -> Result<()> {
     ))
     .series(Series::points("rpy-ft", rpy))
     .series(Series::points("sd-ft", sd))
-    .save(&out.join("random_suspension.png"))?;
-    println!("chart: Sangani-Mo corrected (ratio 1; Hasimoto constant {HASIMOTO_CUBIC})");
-    Ok(())
 }

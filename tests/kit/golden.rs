@@ -91,6 +91,162 @@ pub struct Golden {
     pub entries: Vec<WireEntry>,
 }
 
+/// The reply's status is one of `expect.status` (default 0), and its code, model and
+/// event count are those expected, where given.
+fn check_header(expect: &Value, reply: &ResponseHeader) -> Result<(), String> {
+    let statuses: Vec<u64> = expect["status"]
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_u64).collect())
+        .unwrap_or_else(|| vec![0]);
+    if !statuses.contains(&u64::from(reply.status)) {
+        return Err(format!(
+            "status {} (code {}: {}), expected one of {statuses:?}",
+            reply.status,
+            reply.code,
+            reply.message_text()
+        ));
+    }
+    let checks = [
+        ("code", u64::from(reply.code)),
+        ("model", u64::from(reply.model)),
+        ("n_events", u64::from(reply.n_events)),
+    ];
+    for (key, value) in checks {
+        if let Some(want) = integer(expect, key)? {
+            if want != value {
+                return Err(format!("{key} {value}, expected {want}"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every expected event is in the reply, with the spheres, bodies and merge flag given.
+fn check_events(expect: &Value, reply: &ResponseHeader) -> Result<(), String> {
+    for (k, want) in expect["events"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let event = reply
+            .contacts()
+            .get(k)
+            .ok_or_else(|| format!("event {k} missing"))?;
+        let fields = [
+            ("sphere_a", event.sphere_a),
+            ("sphere_b", event.sphere_b),
+            ("body_a", event.body_a),
+            ("body_b", event.body_b),
+            ("merged", u64::from(event.merged)),
+        ];
+        for (key, value) in fields {
+            if let Some(w) = integer(want, key)? {
+                if w != value {
+                    return Err(format!("event {k}: {key} {value}, expected {w}"));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The response has the expected entries in order: as many, each of the expected kind and
+/// id, and each sphere in the expected body where one is given.
+fn check_identities(got: &[WireEntry], wanted: &[Value]) -> Result<(), String> {
+    if got.len() != wanted.len() {
+        return Err(format!(
+            "{} response entries, expected {}",
+            got.len(),
+            wanted.len()
+        ));
+    }
+    let kind_name = |k: u32| match k {
+        1 => "sphere",
+        2 => "body",
+        _ => "entry",
+    };
+    for (k, (g, w)) in got.iter().zip(wanted).enumerate() {
+        let want = entry(w)?;
+        if (g.kind, g.id) != (want.kind, want.id) {
+            return Err(format!(
+                "response entry {k} is {} {}, expected {} {} (spheres in request order, then bodies)",
+                kind_name(g.kind),
+                g.id,
+                kind_name(want.kind),
+                want.id
+            ));
+        }
+        if let Some(body) = integer(w, "body")? {
+            if g.body != body {
+                return Err(format!(
+                    "sphere {} has body {}, expected {body}",
+                    g.id, g.body
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Compares every vector field the expectation gives within its tolerance
+/// `[relative, absolute]` (the bound `relative * largest expected |component| +
+/// absolute`, NaN failing): `Ok` with the largest deviation as a share of its bound, or
+/// the first component out of bounds.
+fn largest_deviation(
+    expect: &Value,
+    got: &[WireEntry],
+    wanted: &[Value],
+) -> Result<String, String> {
+    let mut worst = (0.0f64, String::from("no fields compared"));
+    for name in VECTORS {
+        let pairs: Vec<(WireEntry, WireEntry)> = got
+            .iter()
+            .zip(wanted)
+            .filter(|(_, w)| w.get(name).is_some())
+            .map(|(g, w)| Ok((*g, entry(w)?)))
+            .collect::<Result<_, String>>()?;
+        if pairs.is_empty() {
+            continue;
+        }
+        let tolerance = &expect["tolerance"][name];
+        let (relative, absolute) = (
+            tolerance[0].as_f64().unwrap_or(0.0),
+            tolerance[1].as_f64().unwrap_or(0.0),
+        );
+        let mut pairs = pairs;
+        let scale = pairs
+            .iter_mut()
+            .flat_map(|(_, w)| field(w, name).to_vec())
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        let bound = relative * scale + absolute;
+        for (g, w) in &mut pairs {
+            let id = g.id;
+            let (gv, wv) = (field(g, name).to_vec(), field(w, name).to_vec());
+            for (c, (a, b)) in gv.iter().zip(&wv).enumerate() {
+                let d = (a - b).abs();
+                // NaN differences fail too.
+                if d.is_nan() || d > bound {
+                    return Err(format!(
+                        "entry {id} {name}[{c}] = {a:e}, expected {b:e} (|difference| {d:.2e} > {bound:.2e})"
+                    ));
+                }
+                let ratio = if bound > 0.0 { d / bound } else { 0.0 };
+                if ratio > worst.0 || worst.1 == "no fields compared" {
+                    worst = (
+                        ratio,
+                        format!(
+                            "largest deviation {d:.2e} in {name} ({:.0}% of the tolerance)",
+                            100.0 * ratio
+                        ),
+                    );
+                }
+            }
+        }
+    }
+    Ok(worst.1)
+}
+
 fn number(v: &Value, key: &str) -> Result<Option<f64>, String> {
     match v.get(key) {
         None => Ok(None),
@@ -196,135 +352,11 @@ impl Golden {
     /// largest deviation, or the first reason it fails.
     pub fn compare(&self, reply: &ResponseHeader, got: &[WireEntry]) -> Result<String, String> {
         let expect = &self.json["expect"];
-        let statuses: Vec<u64> = expect["status"]
-            .as_array()
-            .map(|a| a.iter().filter_map(Value::as_u64).collect())
-            .unwrap_or_else(|| vec![0]);
-        if !statuses.contains(&u64::from(reply.status)) {
-            return Err(format!(
-                "status {} (code {}: {}), expected one of {statuses:?}",
-                reply.status,
-                reply.code,
-                reply.message_text()
-            ));
-        }
-        let checks = [
-            ("code", u64::from(reply.code)),
-            ("model", u64::from(reply.model)),
-            ("n_events", u64::from(reply.n_events)),
-        ];
-        for (key, value) in checks {
-            if let Some(want) = integer(expect, key)? {
-                if want != value {
-                    return Err(format!("{key} {value}, expected {want}"));
-                }
-            }
-        }
-        for (k, want) in expect["events"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .enumerate()
-        {
-            let event = reply
-                .contacts()
-                .get(k)
-                .ok_or_else(|| format!("event {k} missing"))?;
-            let fields = [
-                ("sphere_a", event.sphere_a),
-                ("sphere_b", event.sphere_b),
-                ("body_a", event.body_a),
-                ("body_b", event.body_b),
-                ("merged", u64::from(event.merged)),
-            ];
-            for (key, value) in fields {
-                if let Some(w) = integer(want, key)? {
-                    if w != value {
-                        return Err(format!("event {k}: {key} {value}, expected {w}"));
-                    }
-                }
-            }
-        }
+        check_header(expect, reply)?;
+        check_events(expect, reply)?;
         let wanted = expect["entries"].as_array().ok_or("expect.entries")?;
-        if got.len() != wanted.len() {
-            return Err(format!(
-                "{} response entries, expected {}",
-                got.len(),
-                wanted.len()
-            ));
-        }
-        let kind_name = |k: u32| match k {
-            1 => "sphere",
-            2 => "body",
-            _ => "entry",
-        };
-        for (k, (g, w)) in got.iter().zip(wanted).enumerate() {
-            let want = entry(w)?;
-            if (g.kind, g.id) != (want.kind, want.id) {
-                return Err(format!(
-                    "response entry {k} is {} {}, expected {} {} (spheres in request order, then bodies)",
-                    kind_name(g.kind),
-                    g.id,
-                    kind_name(want.kind),
-                    want.id
-                ));
-            }
-            if let Some(body) = integer(w, "body")? {
-                if g.body != body {
-                    return Err(format!(
-                        "sphere {} has body {}, expected {body}",
-                        g.id, g.body
-                    ));
-                }
-            }
-        }
-        let mut worst = (0.0f64, String::from("no fields compared"));
-        for name in VECTORS {
-            let pairs: Vec<(WireEntry, WireEntry)> = got
-                .iter()
-                .zip(wanted)
-                .filter(|(_, w)| w.get(name).is_some())
-                .map(|(g, w)| Ok((*g, entry(w)?)))
-                .collect::<Result<_, String>>()?;
-            if pairs.is_empty() {
-                continue;
-            }
-            let tolerance = &expect["tolerance"][name];
-            let (relative, absolute) = (
-                tolerance[0].as_f64().unwrap_or(0.0),
-                tolerance[1].as_f64().unwrap_or(0.0),
-            );
-            let mut pairs = pairs;
-            let scale = pairs
-                .iter_mut()
-                .flat_map(|(_, w)| field(w, name).to_vec())
-                .fold(0.0f64, |m, x| m.max(x.abs()));
-            let bound = relative * scale + absolute;
-            for (g, w) in &mut pairs {
-                let id = g.id;
-                let (gv, wv) = (field(g, name).to_vec(), field(w, name).to_vec());
-                for (c, (a, b)) in gv.iter().zip(&wv).enumerate() {
-                    let d = (a - b).abs();
-                    // NaN differences fail too.
-                    if d.is_nan() || d > bound {
-                        return Err(format!(
-                            "entry {id} {name}[{c}] = {a:e}, expected {b:e} (|difference| {d:.2e} > {bound:.2e})"
-                        ));
-                    }
-                    let ratio = if bound > 0.0 { d / bound } else { 0.0 };
-                    if ratio > worst.0 || worst.1 == "no fields compared" {
-                        worst = (
-                            ratio,
-                            format!(
-                                "largest deviation {d:.2e} in {name} ({:.0}% of the tolerance)",
-                                100.0 * ratio
-                            ),
-                        );
-                    }
-                }
-            }
-        }
-        Ok(worst.1)
+        check_identities(got, wanted)?;
+        largest_deviation(expect, got, wanted)
     }
 
     /// The file with the expected entry fields (and events) replaced by `got`, for

@@ -16,19 +16,37 @@ fn fail(what: &str, error: impl std::fmt::Debug) -> String {
     format!("{what}: {error:?}")
 }
 
-/// Two requests sent before either answer is read: each answered with its own id and
-/// its own result; a third while two are pending is refused by the transport.
-pub fn two_in_flight(options: &KitOptions) -> Result<String, String> {
-    let names = ServiceNames::new(&options.service);
-    let node = NodeBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .map_err(|x| fail("node", x))?;
-    let name = |n: &str| -> Result<ServiceName, String> {
-        n.try_into().map_err(|x| fail("service name", x))
-    };
+/// The request-response client port of a host that talks to the service directly.
+type RawClient = iceoryx2::port::client::Client<
+    ipc::Service,
+    [WireEntry],
+    RequestHeader,
+    [WireEntry],
+    ResponseHeader,
+>;
+
+/// A request of a [`RawClient`] awaiting its answer.
+type Pending = iceoryx2::pending_response::PendingResponse<
+    ipc::Service,
+    [WireEntry],
+    RequestHeader,
+    [WireEntry],
+    ResponseHeader,
+>;
+
+/// `n` as an iceoryx2 service name.
+fn service_name(n: &str) -> Result<ServiceName, String> {
+    n.try_into().map_err(|x| fail("service name", x))
+}
+
+/// Opens the service's request-response service and `wake` event as a host would,
+/// without [`easd_protocol::Client`]: a client port and a notifier.
+fn raw_ports(
+    node: &Node<ipc::Service>,
+    names: &ServiceNames,
+) -> Result<(RawClient, iceoryx2::port::notifier::Notifier<ipc::Service>), String> {
     let client = node
-        .service_builder(&name(&names.rpc)?)
+        .service_builder(&service_name(&names.rpc)?)
         .request_response::<[WireEntry], [WireEntry]>()
         .request_user_header::<RequestHeader>()
         .response_user_header::<ResponseHeader>()
@@ -40,13 +58,66 @@ pub fn two_in_flight(options: &KitOptions) -> Result<String, String> {
         .create()
         .map_err(|x| fail("client", x))?;
     let wake = node
-        .service_builder(&name(&names.wake)?)
+        .service_builder(&service_name(&names.wake)?)
         .event()
         .open()
         .map_err(|x| fail("open wake", x))?
         .notifier_builder()
         .create()
         .map_err(|x| fail("notifier", x))?;
+    Ok((client, wake))
+}
+
+/// Waits until `deadline` for the answer to the Mobility request `id` of one free sphere
+/// under the force `force` along `-y`, and checks it: that request's id, status Ok, two
+/// entries, the sphere's own id and the Stokes velocity `-F / (6 pi mu a)` to 1e-12.
+fn check_stokes_answer(
+    pending: &Pending,
+    id: u64,
+    force: f64,
+    deadline: Instant,
+    timeout: Duration,
+) -> Result<(), String> {
+    let stokes = |f: f64| -f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
+    let response = loop {
+        if let Some(r) = pending.receive().map_err(|x| fail("receive", x))? {
+            break r;
+        }
+        if Instant::now() > deadline {
+            return Err(format!("request {id} not answered within {timeout:?}"));
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    };
+    let h = response.user_header();
+    let out = response.payload();
+    if h.request_id != id || h.status != Status::Ok as u32 || out.len() != 2 {
+        return Err(format!(
+            "request {id}: answered id {} status {} with {} entries",
+            h.request_id,
+            h.status,
+            out.len()
+        ));
+    }
+    let u = out[0].velocity[1];
+    if (u / stokes(force) - 1.0).abs() > 1e-12 || out[0].id != id {
+        return Err(format!(
+            "request {id}: sphere {} velocity {u:e}, Stokes {:e}",
+            out[0].id,
+            stokes(force)
+        ));
+    }
+    Ok(())
+}
+
+/// Two requests sent before either answer is read: each answered with its own id and
+/// its own result; a third while two are pending is refused by the transport.
+pub fn two_in_flight(options: &KitOptions) -> Result<String, String> {
+    let names = ServiceNames::new(&options.service);
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|x| fail("node", x))?;
+    let (client, wake) = raw_ports(&node, &names)?;
     let send = |id: u64, force: f64| {
         let mut request = client.loan_slice_uninit(2).map_err(|x| fail("loan", x))?;
         let mut h = header(RequestKind::Mobility);
@@ -64,38 +135,8 @@ pub fn two_in_flight(options: &KitOptions) -> Result<String, String> {
     let second = send(102, 2e-12)?;
     let third = send(103, 3e-12);
     let deadline = Instant::now() + options.timeout;
-    let stokes = |f: f64| -f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
     for (pending, id, force) in [(&first, 101u64, 1e-12), (&second, 102, 2e-12)] {
-        let response = loop {
-            if let Some(r) = pending.receive().map_err(|x| fail("receive", x))? {
-                break r;
-            }
-            if Instant::now() > deadline {
-                return Err(format!(
-                    "request {id} not answered within {:?}",
-                    options.timeout
-                ));
-            }
-            std::thread::sleep(Duration::from_millis(1));
-        };
-        let h = response.user_header();
-        let out = response.payload();
-        if h.request_id != id || h.status != Status::Ok as u32 || out.len() != 2 {
-            return Err(format!(
-                "request {id}: answered id {} status {} with {} entries",
-                h.request_id,
-                h.status,
-                out.len()
-            ));
-        }
-        let u = out[0].velocity[1];
-        if (u / stokes(force) - 1.0).abs() > 1e-12 || out[0].id != id {
-            return Err(format!(
-                "request {id}: sphere {} velocity {u:e}, Stokes {:e}",
-                out[0].id,
-                stokes(force)
-            ));
-        }
+        check_stokes_answer(pending, id, force, deadline, options.timeout)?;
     }
     match third {
         Ok(_) => Err("a third request while two were pending was accepted".into()),

@@ -33,6 +33,16 @@ type Pending = iceoryx2::pending_response::PendingResponse<
 /// How often a waiting host checks that the service is alive.
 const LIVENESS_PERIOD: Duration = Duration::from_millis(100);
 
+/// A request the service has not picked up this long after it was sent is sent again.
+/// iceoryx2 0.10 can drop a request on arrival: a server whose connections to a newly
+/// connected client are not yet in place when the request arrives skips it in `receive()`,
+/// although the request reached its queue. Measured: under load, about one conformance run
+/// in three lost a new host's first request this way (never held, one server connection)
+/// until it timed out after 30 s. A live service picks a request up at its next look, at
+/// most its idle period (1 s) after the request's wake-up, so a request sent and not held
+/// for 2 s was dropped.
+const RESEND_AFTER: Duration = Duration::from_secs(2);
+
 /// Why a request did not get an answer.
 #[derive(Debug, thiserror::Error)]
 pub enum ClientError {
@@ -182,7 +192,7 @@ impl Client {
         &mut self,
         mut header: RequestHeader,
         n: usize,
-        fill: impl FnMut(usize) -> WireEntry,
+        mut fill: impl FnMut(usize) -> WireEntry,
         alive: &mut dyn FnMut() -> bool,
         read: impl FnOnce(&ResponseHeader, &[WireEntry]) -> R,
     ) -> Result<R, ClientError> {
@@ -190,29 +200,8 @@ impl Client {
         self.next_id += 1;
         header.request_id = request_id;
         let start = Instant::now();
-        let mut fill = fill;
-        // A client that has just connected may send before its connection to the server's
-        // request queue exists; such a request reaches no server and would never be
-        // answered, so it is sent again until a server receives it.
-        let pending = loop {
-            let mut request = self.rpc.loan_slice_uninit(n).map_err(transport)?;
-            *request.user_header_mut() = header;
-            let pending = request.write_from_fn(&mut fill).send().map_err(transport)?;
-            if pending.number_of_server_connections() > 0 {
-                break pending;
-            }
-            if !alive() || self.no_server_left() {
-                return Err(ClientError::Disconnected { request_id });
-            }
-            if start.elapsed() >= self.timeout {
-                return Err(ClientError::Timeout {
-                    request_id,
-                    waited: start.elapsed(),
-                });
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        };
-        self.wake.notify().map_err(transport)?;
+        let mut pending = self.send(&header, n, &mut fill, alive, start)?;
+        let mut sent = Instant::now();
         let mut last_check = start;
         // Whether the service has been seen holding the request (see `service_gone`).
         let mut held = false;
@@ -234,10 +223,56 @@ impl Client {
                     }
                     return Err(ClientError::Disconnected { request_id });
                 }
+                if !held && sent.elapsed() >= RESEND_AFTER {
+                    // Never picked up: dropped on arrival (see RESEND_AFTER). Dropping the
+                    // old pending response makes the server skip that copy if it is
+                    // still queued, so the request runs once.
+                    drop(pending);
+                    pending = self.send(&header, n, &mut fill, alive, start)?;
+                    sent = Instant::now();
+                }
             }
             let slice = (self.timeout - waited).min(LIVENESS_PERIOD);
             self.answered.timed_wait(|_| {}, slice).map_err(transport)?;
         }
+    }
+
+    /// Sends the request and wakes the service. A client that has just connected may send
+    /// before its connection to the server's request queue exists; such a request reaches
+    /// no server and would never be answered, so it is sent again until a server receives
+    /// it.
+    fn send(
+        &self,
+        header: &RequestHeader,
+        n: usize,
+        fill: &mut impl FnMut(usize) -> WireEntry,
+        alive: &mut dyn FnMut() -> bool,
+        start: Instant,
+    ) -> Result<Pending, ClientError> {
+        let request_id = header.request_id;
+        let pending = loop {
+            let mut request = self.rpc.loan_slice_uninit(n).map_err(transport)?;
+            *request.user_header_mut() = *header;
+            let pending = request
+                .write_from_fn(&mut *fill)
+                .send()
+                .map_err(transport)?;
+            if pending.number_of_server_connections() > 0 {
+                break pending;
+            }
+            if !alive() || self.no_server_left() {
+                return Err(ClientError::Disconnected { request_id });
+            }
+            if start.elapsed() >= self.timeout {
+                return Err(ClientError::Timeout {
+                    request_id,
+                    waited: start.elapsed(),
+                });
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        self.wake.notify().map_err(transport)?;
+        Ok(pending)
     }
 
     /// Sends `entries` and returns copies of the response header and entries.

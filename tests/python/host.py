@@ -169,6 +169,9 @@ class Host:
     """A connection to one eASD service (what protocol/src/client.rs does, in Python)."""
 
     POLL = iox2.Duration.from_millis(100)
+    # A request not picked up this long after it was sent was dropped on arrival: send it
+    # again (docs/protocol.md, 5).
+    RESEND_AFTER = 2.0
 
     def __init__(self, name, timeout, service_pid=None):
         self.name = name
@@ -232,6 +235,47 @@ class Host:
         header.request_id = self.next_id
         self.next_id += 1
         deadline = time.monotonic() + self.timeout
+        pending = self._send(header, entries, deadline)
+        sent = time.monotonic()
+        # A request the service has not picked up yet is not connected either (the server
+        # makes the response channel to a new client when it next looks for clients), so
+        # only a request it held and let go counts as a disconnection.
+        held = False
+        try:
+            while True:
+                response = pending.receive()
+                if response is not None:
+                    try:
+                        return self._copy(response)
+                    finally:
+                        response.delete()
+                connected = pending.is_connected
+                held = held or connected
+                if (held and not connected) or not self._service_alive():
+                    # The server drops the request right after sending its response: look once more.
+                    response = pending.receive()
+                    if response is not None:
+                        try:
+                            return self._copy(response)
+                        finally:
+                            response.delete()
+                    raise Unreachable(f"the service disconnected while request {header.request_id} was pending")
+                if time.monotonic() >= deadline:
+                    raise Unreachable(f"the service did not answer request {header.request_id} within {self.timeout} s")
+                if not held and time.monotonic() - sent >= self.RESEND_AFTER:
+                    # Never picked up: dropped on arrival (docs/protocol.md, 5); send it again.
+                    pending.delete()
+                    pending = None
+                    pending = self._send(header, entries, deadline)
+                    sent = time.monotonic()
+                    continue
+                self.answered.timed_wait(self.POLL)
+        finally:
+            if pending is not None:
+                pending.delete()
+
+    def _send(self, header, entries, deadline):
+        """Sends the request and wakes the service; returns its pending response."""
         while True:
             request = self.client.loan_slice_uninit(len(entries))
             ctypes.memmove(request.user_header_ptr, ctypes.byref(header), ctypes.sizeof(RequestHeader))
@@ -248,38 +292,7 @@ class Host:
                 raise Unreachable(f"request {header.request_id} reached no eASD service")
             time.sleep(0.005)
         self.wake.notify()
-        try:
-            return self._wait(pending, header.request_id)
-        finally:
-            pending.delete()
-
-    def _wait(self, pending, request_id):
-        deadline = time.monotonic() + self.timeout
-        # A request the service has not picked up yet is not connected either (the server
-        # makes the response channel to a new client when it next looks for clients), so
-        # only a request it held and let go counts as a disconnection.
-        held = False
-        while True:
-            response = pending.receive()
-            if response is not None:
-                try:
-                    return self._copy(response)
-                finally:
-                    response.delete()
-            connected = pending.is_connected
-            held = held or connected
-            if (held and not connected) or not self._service_alive():
-                # The server drops the request right after sending its response: look once more.
-                response = pending.receive()
-                if response is not None:
-                    try:
-                        return self._copy(response)
-                    finally:
-                        response.delete()
-                raise Unreachable(f"the service disconnected while request {request_id} was pending")
-            if time.monotonic() >= deadline:
-                raise Unreachable(f"the service did not answer request {request_id} within {self.timeout} s")
-            self.answered.timed_wait(self.POLL)
+        return pending
 
     @staticmethod
     def _copy(response):

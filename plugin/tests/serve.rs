@@ -136,3 +136,78 @@ fn sigterm_during_a_long_advance_answers_the_state_reached_and_stops_the_service
     assert_eq!(summary["stopped_by"], "signal");
     assert_eq!(summary["requests"], 1);
 }
+
+/// `n` spheres on a cubic lattice of spacing 2.5 a, each its own body, 1 pN along -y.
+fn lattice(n: usize) -> Vec<WireEntry> {
+    let side = (n as f64).cbrt().ceil() as usize;
+    let mut out: Vec<WireEntry> = (0..n)
+        .map(|i| {
+            let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
+            WireEntry {
+                kind: EntryKind::Sphere as u32,
+                id: i as u64,
+                body: i as u64,
+                position: [x, y, z].map(|c| 2.5 * c as f64 * RADIUS),
+                force: [0.0, -1e-12, 0.0],
+                ..WireEntry::default()
+            }
+        })
+        .collect();
+    out.extend((0..n).map(|i| WireEntry {
+        kind: EntryKind::Body as u32,
+        id: i as u64,
+        orientation: [1.0, 0.0, 0.0, 0.0],
+        ..WireEntry::default()
+    }));
+    out
+}
+
+#[test]
+fn sigterm_during_a_long_dense_solve_stops_the_service_without_waiting_for_it() {
+    // A Mobility of 1 500 separate spheres with sd-fts (a dense system of 16 500 unknowns,
+    // 2.2 GB: about 50 s of factorisation on the 2-core development machine, and a solve
+    // has no step to stop at) is running when SIGTERM comes. The service must not wait for it: it exits within its 5 s grace plus a margin,
+    // and the host sees it gone (Disconnected), not an answer.
+    let name = format!("serve-term-solve-{}", std::process::id());
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easd"))
+        .args(["serve", "--service", &name, "--workers", "2"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("easd serve starts");
+    let host_name = name.clone();
+    let host = std::thread::spawn(move || {
+        let mut client = Client::connect(&host_name, Duration::from_secs(60)).expect("connects");
+        let mut request = RequestHeader::new(RequestKind::Mobility, RADIUS, 1e-3);
+        request.model = easd_protocol::ModelCode::SdFts as u32;
+        client.call_copied(request, &lattice(1500), &mut || true)
+    });
+    std::thread::sleep(Duration::from_secs(3));
+    let signalled = std::time::Instant::now();
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(status.success());
+    let exited = loop {
+        if let Some(status) = child.try_wait().expect("waits") {
+            break status;
+        }
+        if signalled.elapsed() > Duration::from_secs(20) {
+            let _ = child.kill();
+            panic!("the service still runs 20 s after SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let waited = signalled.elapsed();
+    assert!(exited.success(), "clean exit on SIGTERM");
+    assert!(
+        waited < Duration::from_secs(10),
+        "exited {waited:?} after SIGTERM"
+    );
+    let answer = host.join().expect("the host thread ends");
+    assert!(
+        matches!(answer, Err(easd_protocol::ClientError::Disconnected { .. })),
+        "{answer:?}"
+    );
+}

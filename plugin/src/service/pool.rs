@@ -19,6 +19,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::JoinHandle;
+use std::time::Instant;
 
 /// One request for a worker.
 pub(super) struct Job {
@@ -113,14 +114,21 @@ impl Pool {
         Some(done)
     }
 
-    /// Waits for the next answered job (`None` when no job is out).
-    pub(super) fn wait_done(&mut self) -> Option<Done> {
+    /// Waits for the next answered job until `deadline` (`None` when no job is out or
+    /// none was answered in time).
+    pub(super) fn wait_done_until(&mut self, deadline: Instant) -> Option<Done> {
         if self.out == 0 {
             return None;
         }
-        let done = self.done.recv().ok()?;
+        let left = deadline.saturating_duration_since(Instant::now());
+        let done = self.done.recv_timeout(left).ok()?;
         self.out -= 1;
         Some(done)
+    }
+
+    /// Jobs handed out and not yet collected.
+    pub(super) fn running(&self) -> usize {
+        self.out
     }
 
     /// Makes every running and later job stop at its next step.
@@ -130,11 +138,16 @@ impl Pool {
 }
 
 impl Drop for Pool {
+    /// Stops the workers and joins them; workers still inside a job that has no steps to
+    /// stop at (a long dense solve) are left to finish on their own, so dropping the pool
+    /// never waits for them (their answers go nowhere).
     fn drop(&mut self) {
         self.stop();
         self.jobs = None;
-        for thread in self.threads.drain(..) {
-            let _ = thread.join();
+        if self.out == 0 {
+            for thread in self.threads.drain(..) {
+                let _ = thread.join();
+            }
         }
     }
 }
@@ -191,6 +204,11 @@ fn work(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The next answered job, waiting as long as it takes (`None` when no job is out).
+    fn wait_done(pool: &mut Pool) -> Option<Done> {
+        pool.wait_done_until(Instant::now() + std::time::Duration::from_secs(3600))
+    }
     use easd_protocol::{EntryKind, ModelCode, RequestKind, Status};
     use std::sync::atomic::AtomicUsize;
 
@@ -251,7 +269,7 @@ mod tests {
             pool.submit(job(k as u64, request.clone()));
         }
         let mut answers = Vec::new();
-        while let Some(done) = pool.wait_done() {
+        while let Some(done) = wait_done(&mut pool) {
             answers.push(done);
         }
         assert_eq!(answers.len(), 3);
@@ -286,7 +304,7 @@ mod tests {
         let cancelled = job(1, advance(1_000_000));
         cancelled.cancel.store(true, Ordering::Relaxed);
         pool.submit(cancelled);
-        let done = pool.wait_done().expect("answered");
+        let done = wait_done(&mut pool).expect("answered");
         assert_eq!(done.reply.header.status, Status::Warning as u32);
         assert_eq!(done.reply.header.steps, 1);
         let text = done.reply.header.message_text();
@@ -298,7 +316,7 @@ mod tests {
         );
         pool.stop();
         pool.submit(job(2, advance(1_000_000)));
-        let done = pool.wait_done().expect("answered");
+        let done = wait_done(&mut pool).expect("answered");
         assert_eq!(done.reply.header.steps, 1);
         let text = done.reply.header.message_text();
         assert!(text.contains(Interruption::Stopping.reason()), "{text}");
@@ -306,6 +324,6 @@ mod tests {
             done.out[0].velocity[1] < 0.0,
             "the velocities of the state reached"
         );
-        assert!(pool.wait_done().is_none(), "no job is out");
+        assert!(wait_done(&mut pool).is_none(), "no job is out");
     }
 }

@@ -49,6 +49,10 @@ const CLEANUP_PERIOD: Duration = Duration::from_secs(1);
 /// How often dead peers are looked for while a request is out.
 const LIVENESS_PERIOD: Duration = Duration::from_millis(50);
 
+/// How long a stopping service (SIGINT, SIGTERM, Shutdown) waits for its running requests
+/// to stop at their next step and be answered.
+const STOP_GRACE: Duration = Duration::from_secs(5);
+
 /// Default number of workers: this many at least (more on a machine with more cores).
 pub const DEFAULT_WORKERS: usize = 4;
 
@@ -396,11 +400,24 @@ impl Serving<'_> {
         }
     }
 
-    /// Stops every running request at its next step, answers them, drops the queued ones.
+    /// Stops every running request at its next step and answers it, drops the queued ones,
+    /// and leaves unanswered a request still running after [`STOP_GRACE`] (a dense solve
+    /// has no step to stop at): its host sees the service gone.
     fn wind_down(&mut self) {
         self.pool.stop();
-        while let Some(done) = self.pool.wait_done() {
+        let deadline = Instant::now() + STOP_GRACE;
+        while let Some(done) = self.pool.wait_done_until(deadline) {
             self.finish(done);
+        }
+        let running = self.pool.running();
+        if running > 0 {
+            warn!(
+                running,
+                grace_s = STOP_GRACE.as_secs_f64(),
+                "the service stops; requests still running were left unanswered"
+            );
+            self.summary.requests += running as u64;
+            self.held.retain(|_, held| !held.running);
         }
         let queued = self.held.len();
         if queued > 0 {

@@ -7,6 +7,16 @@ use std::time::Duration;
 
 const RADIUS: f64 = 1e-6;
 
+/// The tests of this file run one at a time: the dense solve of one would slow the others'
+/// hosts, whose requests must reach the service before the signal.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 fn entries() -> Vec<WireEntry> {
     let sphere = |id: u64, body: u64, x: [f64; 3]| WireEntry {
         kind: EntryKind::Sphere as u32,
@@ -33,6 +43,7 @@ fn entries() -> Vec<WireEntry> {
 
 #[test]
 fn a_served_answer_equals_the_in_process_engine_and_sigterm_stops_the_service() {
+    let _serial = one_at_a_time();
     let name = format!("serve-test-{}", std::process::id());
     let child = Command::new(env!("CARGO_BIN_EXE_easd"))
         .args(["serve", "--service", &name])
@@ -74,6 +85,7 @@ fn a_served_answer_equals_the_in_process_engine_and_sigterm_stops_the_service() 
 
 #[test]
 fn sigterm_during_a_long_advance_answers_the_state_reached_and_stops_the_service() {
+    let _serial = one_at_a_time();
     // A 10^6-step advance of two spheres 30 a apart (two bodies coupled at every stage, far
     // more work per step than a lone sphere, whose cached mobility makes 10^6 steps take
     // under 2 s on an idle machine and once let the run end before the signal) is running on a worker when
@@ -164,6 +176,7 @@ fn lattice(n: usize) -> Vec<WireEntry> {
 
 #[test]
 fn sigterm_during_a_long_dense_solve_stops_the_service_without_waiting_for_it() {
+    let _serial = one_at_a_time();
     // A Mobility of 1 500 separate spheres with sd-fts (a dense system of 16 500 unknowns,
     // 2.2 GB: about 50 s of factorisation on the 2-core development machine, and a solve
     // has no step to stop at) is running when SIGTERM comes. The service must not wait for it: it exits within its 5 s grace plus a margin,

@@ -11,6 +11,16 @@ const RADIUS: f64 = 1e-6;
 /// hosts, whose requests must reach the service before the signal.
 static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// `easd serve --service NAME --workers 2` as a child process, its summary on stdout.
+fn serve_with_two_workers(name: &str) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_easd"))
+        .args(["serve", "--service", name, "--workers", "2"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("easd serve starts")
+}
+
 fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME
         .lock()
@@ -93,12 +103,7 @@ fn sigterm_during_a_long_advance_answers_the_state_reached_and_stops_the_service
     // and the state reached, and the service exits cleanly with a summary. (The 2 s before
     // the signal only let the host connect and the request arrive.)
     let name = format!("serve-term-{}", std::process::id());
-    let child = Command::new(env!("CARGO_BIN_EXE_easd"))
-        .args(["serve", "--service", &name, "--workers", "2"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("easd serve starts");
+    let child = serve_with_two_workers(&name);
     let host_name = name.clone();
     let host = std::thread::spawn(move || {
         let mut client = Client::connect(&host_name, Duration::from_secs(30)).expect("connects");
@@ -179,15 +184,11 @@ fn sigterm_during_a_long_dense_solve_stops_the_service_without_waiting_for_it() 
     let _serial = one_at_a_time();
     // A Mobility of 1 500 separate spheres with sd-fts (a dense system of 16 500 unknowns,
     // 2.2 GB: about 50 s of factorisation on the 2-core development machine, and a solve
-    // has no step to stop at) is running when SIGTERM comes. The service must not wait for it: it exits within its 5 s grace plus a margin,
-    // and the host sees it gone (Disconnected), not an answer.
+    // has no step to stop at) is running when SIGTERM comes. The service must not wait for
+    // it: it exits within its 5 s grace plus a margin, and the host sees it gone
+    // (Disconnected), not an answer.
     let name = format!("serve-term-solve-{}", std::process::id());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_easd"))
-        .args(["serve", "--service", &name, "--workers", "2"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("easd serve starts");
+    let mut child = serve_with_two_workers(&name);
     let host_name = name.clone();
     let host = std::thread::spawn(move || {
         let mut client = Client::connect(&host_name, Duration::from_secs(60)).expect("connects");

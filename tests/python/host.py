@@ -243,22 +243,16 @@ class Host:
         held = False
         try:
             while True:
-                response = pending.receive()
-                if response is not None:
-                    try:
-                        return self._copy(response)
-                    finally:
-                        response.delete()
+                answer = self._take(pending)
+                if answer is not None:
+                    return answer
                 connected = pending.is_connected
                 held = held or connected
                 if (held and not connected) or not self._service_alive():
                     # The server drops the request right after sending its response: look once more.
-                    response = pending.receive()
-                    if response is not None:
-                        try:
-                            return self._copy(response)
-                        finally:
-                            response.delete()
+                    answer = self._take(pending)
+                    if answer is not None:
+                        return answer
                     raise Unreachable(f"the service disconnected while request {header.request_id} was pending")
                 if time.monotonic() >= deadline:
                     raise Unreachable(f"the service did not answer request {header.request_id} within {self.timeout} s")
@@ -293,6 +287,17 @@ class Host:
             time.sleep(0.005)
         self.wake.notify()
         return pending
+
+    @classmethod
+    def _take(cls, pending):
+        """The response to `pending` as copies (header, entries), or None if none has come."""
+        response = pending.receive()
+        if response is None:
+            return None
+        try:
+            return cls._copy(response)
+        finally:
+            response.delete()
 
     @staticmethod
     def _copy(response):

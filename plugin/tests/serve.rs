@@ -5,6 +5,10 @@ use easd_protocol::{Client, EntryKind, RequestHeader, RequestKind, Status, WireE
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+/// The benchmarks' lattice scene (spheres 3 a apart, ten a body).
+#[path = "../examples/common/mod.rs"]
+mod common;
+
 const RADIUS: f64 = 1e-6;
 
 /// The tests of this file run one at a time: the dense solve of one would slow the others'
@@ -154,35 +158,10 @@ fn sigterm_during_a_long_advance_answers_the_state_reached_and_stops_the_service
     assert_eq!(summary["requests"], 1);
 }
 
-/// `n` spheres on a cubic lattice of spacing 2.5 a, each its own body, 1 pN along -y.
-fn lattice(n: usize) -> Vec<WireEntry> {
-    let side = (n as f64).cbrt().ceil() as usize;
-    let mut out: Vec<WireEntry> = (0..n)
-        .map(|i| {
-            let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
-            WireEntry {
-                kind: EntryKind::Sphere as u32,
-                id: i as u64,
-                body: i as u64,
-                position: [x, y, z].map(|c| 2.5 * c as f64 * RADIUS),
-                force: [0.0, -1e-12, 0.0],
-                ..WireEntry::default()
-            }
-        })
-        .collect();
-    out.extend((0..n).map(|i| WireEntry {
-        kind: EntryKind::Body as u32,
-        id: i as u64,
-        orientation: [1.0, 0.0, 0.0, 0.0],
-        ..WireEntry::default()
-    }));
-    out
-}
-
 #[test]
 fn sigterm_during_a_long_dense_solve_stops_the_service_without_waiting_for_it() {
     let _serial = one_at_a_time();
-    // A Mobility of 1 500 separate spheres with sd-fts (a dense system of 16 500 unknowns,
+    // A Mobility of 1 500 spheres in 150 bodies with sd-fts (a dense system of 16 500 unknowns,
     // 2.2 GB: about 50 s of factorisation on the 2-core development machine, and a solve
     // has no step to stop at) is running when SIGTERM comes. The service must not wait for
     // it: it exits within its 5 s grace plus a margin, and the host sees it gone
@@ -194,7 +173,7 @@ fn sigterm_during_a_long_dense_solve_stops_the_service_without_waiting_for_it() 
         let mut client = Client::connect(&host_name, Duration::from_secs(60)).expect("connects");
         let mut request = RequestHeader::new(RequestKind::Mobility, RADIUS, 1e-3);
         request.model = easd_protocol::ModelCode::SdFts as u32;
-        client.call_copied(request, &lattice(1500), &mut || true)
+        client.call_copied(request, &common::lattice_scene(1500), &mut || true)
     });
     std::thread::sleep(Duration::from_secs(3));
     let signalled = std::time::Instant::now();

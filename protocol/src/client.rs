@@ -14,7 +14,10 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
-type Rpc = RpcClient<ipc::Service, [WireEntry], RequestHeader, [WireEntry], ResponseHeader>;
+/// The iceoryx2 request-response client port of the eASD wire types (for hosts that talk
+/// to the service without [`Client`], such as the conformance kit's raw checks).
+pub type RawClient =
+    RpcClient<ipc::Service, [WireEntry], RequestHeader, [WireEntry], ResponseHeader>;
 type RpcService = iceoryx2::service::port_factory::request_response::PortFactory<
     ipc::Service,
     [WireEntry],
@@ -22,7 +25,8 @@ type RpcService = iceoryx2::service::port_factory::request_response::PortFactory
     [WireEntry],
     ResponseHeader,
 >;
-type Pending = iceoryx2::pending_response::PendingResponse<
+/// A request of a [`RawClient`] awaiting its answer.
+pub type RawPending = iceoryx2::pending_response::PendingResponse<
     ipc::Service,
     [WireEntry],
     RequestHeader,
@@ -83,7 +87,7 @@ fn transport(error: impl std::fmt::Debug) -> ClientError {
 pub struct Client {
     node: Node<ipc::Service>,
     service: RpcService,
-    rpc: Rpc,
+    rpc: RawClient,
     wake: Notifier<ipc::Service>,
     answered: Listener<ipc::Service>,
     timeout: Duration,
@@ -133,7 +137,7 @@ impl Client {
     ) -> Result<
         (
             RpcService,
-            Rpc,
+            RawClient,
             Notifier<ipc::Service>,
             Listener<ipc::Service>,
         ),
@@ -248,7 +252,7 @@ impl Client {
         fill: &mut impl FnMut(usize) -> WireEntry,
         alive: &mut dyn FnMut() -> bool,
         start: Instant,
-    ) -> Result<Pending, ClientError> {
+    ) -> Result<RawPending, ClientError> {
         let request_id = header.request_id;
         let pending = loop {
             let mut request = self.rpc.loan_slice_uninit(n).map_err(transport)?;
@@ -298,7 +302,7 @@ impl Client {
     /// response channel to a new client only when it next looks for clients, which under
     /// load can take longer than one liveness period), so that alone is not a
     /// disconnection.
-    fn service_gone(&self, pending: &Pending, held: &mut bool) -> bool {
+    fn service_gone(&self, pending: &RawPending, held: &mut bool) -> bool {
         let no_server = self.no_server_left();
         let holding = pending.is_connected();
         *held |= holding;

@@ -16,7 +16,7 @@ pub mod units;
 mod validate;
 mod wire;
 
-pub use client::{Client, ClientError};
+pub use client::{Client, ClientError, RawClient, RawPending};
 pub use codec::{
     Checkpoint, CheckpointBody, CheckpointSphere, CodecError, CHECKPOINT_MAGIC,
     MAX_CHECKPOINT_BYTES,

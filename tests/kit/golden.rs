@@ -111,10 +111,16 @@ fn check_header(expect: &Value, reply: &ResponseHeader) -> Result<(), String> {
         ("model", u64::from(reply.model)),
         ("n_events", u64::from(reply.n_events)),
     ];
-    for (key, value) in checks {
+    check_integers(expect, &checks, "")
+}
+
+/// Each `(key, value)` equals the integer `expect[key]` where `expect` names one; errors
+/// start with `prefix`.
+fn check_integers(expect: &Value, fields: &[(&str, u64)], prefix: &str) -> Result<(), String> {
+    for &(key, value) in fields {
         if let Some(want) = integer(expect, key)? {
             if want != value {
-                return Err(format!("{key} {value}, expected {want}"));
+                return Err(format!("{prefix}{key} {value}, expected {want}"));
             }
         }
     }
@@ -140,13 +146,7 @@ fn check_events(expect: &Value, reply: &ResponseHeader) -> Result<(), String> {
             ("body_b", event.body_b),
             ("merged", u64::from(event.merged)),
         ];
-        for (key, value) in fields {
-            if let Some(w) = integer(want, key)? {
-                if w != value {
-                    return Err(format!("event {k}: {key} {value}, expected {w}"));
-                }
-            }
-        }
+        check_integers(want, &fields, &format!("event {k}: "))?;
     }
     Ok(())
 }

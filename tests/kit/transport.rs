@@ -4,7 +4,8 @@
 use super::refusals::doublet;
 use super::{body, header, sphere, timed, Host, KitOptions, RADIUS, VISCOSITY};
 use easd_protocol::{
-    ErrorCode, RequestHeader, RequestKind, ResponseHeader, ServiceNames, Status, WireEntry,
+    ErrorCode, RawClient, RawPending, RequestHeader, RequestKind, ResponseHeader, ServiceNames,
+    Status, WireEntry,
 };
 use iceoryx2::prelude::*;
 use std::io::{BufRead, BufReader, Write};
@@ -15,24 +16,6 @@ use std::time::{Duration, Instant};
 fn fail(what: &str, error: impl std::fmt::Debug) -> String {
     format!("{what}: {error:?}")
 }
-
-/// The request-response client port of a host that talks to the service directly.
-type RawClient = iceoryx2::port::client::Client<
-    ipc::Service,
-    [WireEntry],
-    RequestHeader,
-    [WireEntry],
-    ResponseHeader,
->;
-
-/// A request of a [`RawClient`] awaiting its answer.
-type Pending = iceoryx2::pending_response::PendingResponse<
-    ipc::Service,
-    [WireEntry],
-    RequestHeader,
-    [WireEntry],
-    ResponseHeader,
->;
 
 /// `n` as an iceoryx2 service name.
 fn service_name(n: &str) -> Result<ServiceName, String> {
@@ -72,7 +55,7 @@ fn raw_ports(
 /// under the force `force` along `-y`, and checks it: that request's id, status Ok, two
 /// entries, the sphere's own id and the Stokes velocity `-F / (6 pi mu a)` to 1e-12.
 fn check_stokes_answer(
-    pending: &Pending,
+    pending: &RawPending,
     id: u64,
     force: f64,
     deadline: Instant,

@@ -19,10 +19,9 @@ use super::report::DynamicsError;
 use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
-use crate::periodic::GmresOptions;
 use crate::stokesian::{
     Boundary, IterativeSd, IterativeSdOptions, SdError, SdOptions, StokesianSystem,
-    GMRES_TOLERANCE, ITERATIVE_FROM_SPHERES,
+    ITERATIVE_FROM_SPHERES,
 };
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -192,7 +191,7 @@ enum SceneMobility {
     Dense(nalgebra::Cholesky<f64, nalgebra::Dyn>),
     /// A periodic scene of [`ITERATIVE_FROM_SPHERES`] spheres or more with an F/T model:
     /// the matrix-free solve (PME far field, sparse lubrication, GMRES to
-    /// [`GMRES_TOLERANCE`]), which needs memory and time per product linear in `N` (times
+    /// [`crate::stokesian::GMRES_TOLERANCE`]), which needs memory and time per product linear in `N` (times
     /// `log N`) where the dense solve needs `N^2` and `N^3`.
     Iterative(Box<IterativeSd>),
 }
@@ -210,16 +209,7 @@ impl SceneMobility {
             sd.model.truncation(),
             config.len() >= iterative_from,
         ) {
-            let options = IterativeSdOptions {
-                model: sd.model,
-                near_field: sd.near_field,
-                ewald_tolerance: tolerance,
-                solver: GmresOptions {
-                    tolerance: GMRES_TOLERANCE,
-                    ..GmresOptions::default()
-                },
-                ..IterativeSdOptions::default()
-            };
+            let options = IterativeSdOptions::in_place_of_dense(sd.model, sd.near_field, tolerance);
             let solve = IterativeSd::new(config, cell, &options)?;
             return Ok(Self::Iterative(Box::new(solve)));
         }

@@ -16,9 +16,9 @@ use super::scene_loads::{
 use crate::dynamics::{settle, SettleOptions};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
-use crate::periodic::{GmresOptions, PeriodicCell};
+use crate::periodic::PeriodicCell;
 use crate::stokesian::{
-    Boundary, IterativeSd, IterativeSdOptions, Model, SdOptions, StokesianSystem,
+    Boundary, IterativeSd, IterativeSdOptions, Model, NearFieldOptions, SdOptions, StokesianSystem,
 };
 use easd_protocol::limits::{DEFAULT_WALL_BUDGET_S, MAX_SPHERES, MAX_STEPS};
 use easd_protocol::units::Scales;
@@ -71,7 +71,6 @@ impl Reply {
     }
 }
 
-use crate::stokesian::GMRES_TOLERANCE;
 pub use crate::stokesian::ITERATIVE_FROM_SPHERES;
 
 /// The engine behind a service: stateless apart from its cache of single-body
@@ -386,15 +385,8 @@ fn iterative_mobility(
     external: &[f64],
     header: &mut ResponseHeader,
 ) -> Result<Solution, ProtocolError> {
-    let options = IterativeSdOptions {
-        model,
-        ewald_tolerance: EWALD_TOLERANCE,
-        solver: GmresOptions {
-            tolerance: GMRES_TOLERANCE,
-            ..GmresOptions::default()
-        },
-        ..IterativeSdOptions::default()
-    };
+    let options =
+        IterativeSdOptions::in_place_of_dense(model, NearFieldOptions::default(), EWALD_TOLERANCE);
     let sd = IterativeSd::new(config, cell, &options).map_err(iterative_error)?;
     let solution = sd.solve(external).map_err(iterative_error)?;
     let mut message = format!(

@@ -80,6 +80,28 @@ impl Default for IterativeSdOptions {
     }
 }
 
+impl IterativeSdOptions {
+    /// The options with which the engine chooses the matrix-free solve itself (from
+    /// [`ITERATIVE_FROM_SPHERES`]): GMRES to [`GMRES_TOLERANCE`], so that the answer is the
+    /// dense one to the Ewald tolerance.
+    pub fn in_place_of_dense(
+        model: Model,
+        near_field: NearFieldOptions,
+        ewald_tolerance: f64,
+    ) -> Self {
+        Self {
+            model,
+            near_field,
+            ewald_tolerance,
+            solver: GmresOptions {
+                tolerance: GMRES_TOLERANCE,
+                ..GmresOptions::default()
+            },
+            ..Self::default()
+        }
+    }
+}
+
 /// Why the iterative solve failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IterativeSdError {

@@ -5,6 +5,7 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
 use faer::linalg::cholesky::llt::solve::solve_in_place_with_conj;
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{get_global_parallelism, Conj, Mat, MatMut, Par};
 use nalgebra::SMatrix;
 
@@ -31,6 +32,13 @@ impl DenseCholesky {
         )
         .map_err(|LltError::NonPositivePivot { index }| index)?;
         Ok(Self { lower })
+    }
+
+    /// Overwrites `rhs` (columns) with `L^-1 rhs`, half of `A^-1 = L^-T L^-1`: for any
+    /// `B`, `B^T A^-1 B = (L^-1 B)^T (L^-1 B)`, one triangular solve instead of two and
+    /// symmetric positive semi-definite by construction.
+    pub fn solve_lower_in_place(&self, rhs: MatMut<'_, f64>) {
+        solve_lower_triangular_in_place(self.lower.as_ref(), rhs, parallelism(self.lower.nrows()));
     }
 
     /// Overwrites `rhs` (columns) with `A^-1 rhs`.

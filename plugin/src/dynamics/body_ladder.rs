@@ -31,6 +31,7 @@
 use super::lie::{Pose, Twist};
 use super::report::DynamicsError;
 use super::scene::{Body, Scene};
+use super::velocities::full_twists;
 use crate::geometry::Configuration;
 use crate::mobility::{write_pair_fts_sized, BlockFts};
 use crate::stokesian::{GroupResponse, SdOptions};
@@ -211,6 +212,12 @@ pub(crate) fn ladder_twists(
     let radii: Vec<f64> = cache.bodies.iter().map(|r| r.radius).collect();
     let weights: Vec<usize> = scene.bodies.iter().map(|b| b.offsets.len()).collect();
     let groups = near_groups(&centres, &radii, &weights, cache.near_gap);
+    if groups.len() == 1 {
+        // Every body in one near group: the ladder is the whole scene's dense solve, whose
+        // body resistance alone answers the loads (no flow to pass on, no strain columns).
+        // A laddered scene has no bounced pairs, so there is no contact zone (0).
+        return full_twists(scene, poses, sd, 0.0);
+    }
     let responses = groups
         .iter()
         .map(|members| match members.as_slice() {

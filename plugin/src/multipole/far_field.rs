@@ -8,7 +8,7 @@ use super::basis::{rigid_coupling, size};
 use super::propagator::{self_block, PairBlocks};
 use crate::dense::DenseCholesky;
 use crate::tensor::FT_DOF;
-use faer::{Mat, MatMut};
+use faer::{Mat, MatMut, MatRef};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -82,19 +82,34 @@ impl MultipoleFarField {
         self.order
     }
 
+    /// `C rhs`: each column's sphere motions projected on the basis (`k N` rows).
+    fn lifted(&self, rhs: MatRef<'_, f64>) -> Mat<f64> {
+        let k = size(self.order);
+        let mut big = Mat::<f64>::zeros(self.spheres * k, rhs.ncols());
+        for c in 0..rhs.ncols() {
+            for s in 0..self.spheres {
+                for &(basis, slot, value) in &rigid_coupling() {
+                    big[(s * k + basis, c)] += value * rhs[(s * FT_DOF + slot, c)];
+                }
+            }
+        }
+        big
+    }
+
+    /// `Y = L^-1 C rhs` (`M = L L^T` the Galerkin matrix), so that `rhs^T Z rhs = Y^T Y`
+    /// with one triangular solve ([`DenseCholesky::solve_lower_in_place`]).
+    pub fn half_solve(&self, rhs: MatRef<'_, f64>) -> Mat<f64> {
+        let mut big = self.lifted(rhs);
+        self.factor.solve_lower_in_place(big.as_mut());
+        big
+    }
+
     /// Overwrites `rhs` (columns of sphere-level `[U, Omega]`, `6 N` rows) with
     /// `Z rhs = C^T M^-1 C rhs`: the forces and torques the spheres exert on the fluid.
     pub fn solve_in_place(&self, mut rhs: MatMut<'_, f64>) {
         let k = size(self.order);
         let coupling = rigid_coupling();
-        let mut big = Mat::<f64>::zeros(self.spheres * k, rhs.ncols());
-        for c in 0..rhs.ncols() {
-            for s in 0..self.spheres {
-                for &(basis, slot, value) in &coupling {
-                    big[(s * k + basis, c)] += value * rhs[(s * FT_DOF + slot, c)];
-                }
-            }
-        }
+        let mut big = self.lifted(rhs.as_ref());
         self.factor.solve_in_place(big.as_mut());
         for c in 0..rhs.ncols() {
             for s in 0..self.spheres {

@@ -27,6 +27,12 @@ impl FarField {
         })
     }
 
+    /// Overwrites `rhs` with `L^-1 rhs` (`M = L L^T`): `B^T M^-1 B = Y^T Y` for
+    /// `Y = L^-1 B` ([`DenseCholesky::solve_lower_in_place`]).
+    pub fn half_solve_in_place(&self, rhs: MatMut<'_, f64>) {
+        self.factor.solve_lower_in_place(rhs);
+    }
+
     /// Overwrites `rhs` (columns of grand velocities) with `M^-1 rhs`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
         self.factor.solve_in_place(rhs);

@@ -5,7 +5,8 @@
 //! `M_inf^-1` is never formed: `M_inf` is factored once (Cholesky, `M = L L^T`) and applied
 //! by triangular solves. Rigid bodies impose the constraint exactly through
 //! `R_body = Sigma^T R Sigma` ([`crate::rigid::RigidMap`]); because `R` is a sum, the far
-//! field contributes `Sigma^T M^-1 Sigma` (six solves per body) and each lubricated pair
+//! field contributes `Sigma^T M^-1 Sigma = Y^T Y`, `Y = L^-1 Sigma` (one triangular solve
+//! of six columns per body) and each lubricated pair
 //! its projected block.
 
 use super::boundary::{periodic_scene, Boundary};
@@ -113,6 +114,19 @@ impl FarFieldOperator {
         match self {
             FarFieldOperator::Grand(far) => far.solve_in_place(rhs),
             FarFieldOperator::Multipole(far) => far.solve_in_place(rhs),
+        }
+    }
+
+    /// `Y` with `B^T Z_far B = Y^T Y` for the columns `b` (`Z_far` the far field's
+    /// sphere-level resistance: `M^-1`, or the multipole `C^T M^-1 C`).
+    fn half_solve(&self, b: Mat<f64>) -> Mat<f64> {
+        match self {
+            FarFieldOperator::Grand(far) => {
+                let mut y = b;
+                far.half_solve_in_place(y.as_mut());
+                y
+            }
+            FarFieldOperator::Multipole(far) => far.half_solve(b.as_ref()),
         }
     }
 }
@@ -350,20 +364,13 @@ impl StokesianSystem {
     /// The rigid-body resistance `Sigma^T R Sigma` (6B x 6B, per body `[V, W]` about the
     /// body centre): `F_hydro = -R_body xi`. Symmetric positive definite.
     pub fn body_resistance(&self) -> DMatrix<f64> {
-        let mut x = self.rigid.dense();
-        self.far_field.solve_in_place(x.as_mut());
+        // Sigma^T M^-1 Sigma = Y^T Y, Y = L^-1 Sigma: one triangular solve, not two.
+        let y = self.far_field.half_solve(self.rigid.dense());
+        let far = y.transpose() * &y;
         let nb = self.rigid.ncols();
-        let mut r = DMatrix::zeros(nb, nb);
-        let mut column = vec![0.0; self.rigid.nrows()];
-        for c in 0..nb {
-            for (row, value) in column.iter_mut().enumerate() {
-                *value = x[(row, c)];
-            }
-            let projected = self.rigid.apply_transpose(&column);
-            r.column_mut(c).copy_from_slice(&projected);
-        }
+        let mut r = DMatrix::from_fn(nb, nb, |i, j| far[(i, j)]);
         self.add_projected_near_field(&mut r);
-        // Symmetrise the rounding of the two triangular solves.
+        // Symmetrise the rounding of the pair blocks' projections.
         let rt = r.transpose();
         (r + rt) * 0.5
     }

@@ -19,9 +19,10 @@ mod service;
 
 use clap::{Parser, Subcommand};
 use easd_protocol::{EntryKind, OnContactCode, RequestHeader, RequestKind, Status, WireEntry};
+use pbe::distribution::Group;
 use scene::{HostScene, Sphere};
 use serde_json::json;
-use service::Service;
+use service::{OnDemand, Service};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -213,7 +214,7 @@ fn run(cli: &Cli) -> Result<String, Failure> {
     }
     let timeout = Duration::from_secs_f64(cli.timeout);
     if let Command::Pbe(args) = &cli.command {
-        args.validate()?;
+        return run_pbe(cli, args, timeout);
     }
     let mut service = match &cli.service {
         Some(name) => Service::connect(name, timeout)?,
@@ -243,12 +244,67 @@ fn run(cli: &Cli) -> Result<String, Failure> {
                 "outputs": outputs,
             })
         }
-        Command::Pbe(args) => pbe::run(args, &mut service)?,
         Command::Settle { file } => settle(file, &mut service)?,
         Command::Collide { dx, dz, t_end } => collide(*dx, *dz, *t_end, &mut service)?,
-        Command::Serve { .. } => unreachable!("handled above"),
+        Command::Serve { .. } | Command::Pbe(_) => unreachable!("handled above"),
     };
     Ok(serde_json::to_string_pretty(&value).unwrap_or_default())
+}
+
+/// `pbe` on the ranks of this process's group (an MPI job with the `mpi` feature, else
+/// this process alone): rank 0 prints the summary or the error; the other ranks print
+/// nothing and exit with the same code.
+fn run_pbe(cli: &Cli, args: &pbe::PbeArgs, timeout: Duration) -> Result<String, Failure> {
+    let group = pbe_group()?;
+    match pbe_on(group.as_ref(), cli, args, timeout) {
+        Ok(summary) => Ok(summary
+            .map(|s| serde_json::to_string_pretty(&s).unwrap_or_default())
+            .unwrap_or_default()),
+        Err(error) => {
+            let mut failure = Failure::from(error);
+            if group.rank() != 0 {
+                failure.message.clear();
+            }
+            Err(failure)
+        }
+    }
+}
+
+/// Checks the options, then runs `pbe` with a service of this rank's own, started at its
+/// first request.
+fn pbe_on(
+    group: &dyn Group,
+    cli: &Cli,
+    args: &pbe::PbeArgs,
+    timeout: Duration,
+) -> Result<Option<serde_json::Value>, pbe::PbeError> {
+    args.validate()?;
+    if group.size() > 1 && cli.service.is_some() {
+        return Err(pbe::PbeError::Input(
+            "--service cannot be used under mpirun: every rank starts its own service".into(),
+        ));
+    }
+    let prefix = match group.size() {
+        1 => "host".to_owned(),
+        _ => format!("host-rank{}", group.rank()),
+    };
+    let mut service = OnDemand::new(|| match &cli.service {
+        Some(name) => Service::connect(name, timeout),
+        None => Service::start_named(&prefix, timeout),
+    });
+    pbe::run(args, group, &mut service)
+}
+
+/// The ranks of the MPI job this process belongs to.
+#[cfg(feature = "mpi")]
+fn pbe_group() -> Result<Box<dyn Group>, String> {
+    Ok(Box::new(pbe::mpi_world::World::initialize()?))
+}
+
+/// This process alone (built without the `mpi` feature).
+#[cfg(not(feature = "mpi"))]
+fn pbe_group() -> Result<Box<dyn Group>, String> {
+    Ok(Box::new(pbe::distribution::Alone))
 }
 
 fn main() -> ExitCode {
@@ -261,7 +317,10 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(Failure { message, code }) => {
-            eprintln!("host-example: error: {message}");
+            // Empty on the ranks of an MPI job other than 0, which reports for all.
+            if !message.is_empty() {
+                eprintln!("host-example: error: {message}");
+            }
             ExitCode::from(code)
         }
     }

@@ -49,8 +49,14 @@ fn service_binary() -> Result<(PathBuf, Vec<String>), String> {
 impl Service {
     /// Starts a child service with a unique name and connects to it.
     pub fn start(timeout: Duration) -> Result<Self, String> {
+        Self::start_named("host", timeout)
+    }
+
+    /// Starts a child service named `PREFIX-PID-NANOS` (unique per process; an MPI rank
+    /// passes `host-rankR`) and connects to it.
+    pub fn start_named(prefix: &str, timeout: Duration) -> Result<Self, String> {
         let name = format!(
-            "host-{}-{}",
+            "{prefix}-{}-{}",
             std::process::id(),
             std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
@@ -99,6 +105,31 @@ impl Service {
         } else {
             Ok((header, entries))
         })
+    }
+}
+
+/// A service started (or connected to) at its first use: a run whose kernel comes from the
+/// cache, or an MPI rank without work, starts none.
+pub struct OnDemand<'a> {
+    open: Box<dyn FnMut() -> Result<Service, String> + 'a>,
+    service: Option<Service>,
+}
+
+impl<'a> OnDemand<'a> {
+    /// A service that `open` starts or connects to when first needed.
+    pub fn new(open: impl FnMut() -> Result<Service, String> + 'a) -> Self {
+        Self {
+            open: Box::new(open),
+            service: None,
+        }
+    }
+
+    /// The service, opened now if this is its first use.
+    pub fn get(&mut self) -> Result<&mut Service, String> {
+        if self.service.is_none() {
+            self.service = Some((self.open)()?);
+        }
+        Ok(self.service.as_mut().expect("opened above"))
     }
 }
 

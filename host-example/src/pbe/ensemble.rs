@@ -15,11 +15,13 @@ use easd::characterize::collision_radius;
 use easd::generate::tunable;
 use easd_protocol::{EntryKind, RequestHeader, RequestKind, Status};
 use nalgebra::{UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// One characterised aggregate.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Member {
     /// Sphere centres in the settled orientation about the centroid, `a`; gravity along `-y`.
+    #[serde(with = "points")]
     pub shape: Vec<Vector3<f64>>,
     /// Terminal settling speed, `u0`.
     pub speed: f64,
@@ -36,28 +38,39 @@ pub struct Generation {
     pub df: f64,
     /// Fractal prefactor.
     pub kf: f64,
-    /// Members per class.
-    pub members: usize,
     /// Seed.
     pub seed: u64,
     /// Wire code of the model.
     pub model: u32,
 }
 
-/// Generates and characterises `g.members` aggregates of `size` monomers.
-pub fn characterise_class(
+/// Generates member `m` of the class of `size` monomers (its seed depends only on `g.seed`,
+/// `size` and `m`) and characterises it.
+pub fn characterise_member(
     size: usize,
+    m: usize,
     g: &Generation,
     service: &mut Service,
-) -> Result<Vec<Member>, String> {
-    (0..g.members)
-        .map(|m| {
-            let seed = g.seed.wrapping_mul(1_000_003) ^ ((size as u64) << 20) ^ m as u64;
-            let shape = tunable(size, g.df, g.kf, seed)
-                .map_err(|e| format!("cannot generate an aggregate of {size}: {e}"))?;
-            characterise(&shape, g.model, service)
-        })
-        .collect()
+) -> Result<Member, String> {
+    let seed = g.seed.wrapping_mul(1_000_003) ^ ((size as u64) << 20) ^ m as u64;
+    let shape = tunable(size, g.df, g.kf, seed)
+        .map_err(|e| format!("cannot generate an aggregate of {size}: {e}"))?;
+    characterise(&shape, g.model, service)
+}
+
+/// Sphere centres as `[x, y, z]` triples on the wire between MPI ranks.
+mod points {
+    use nalgebra::Vector3;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(points: &[Vector3<f64>], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(points.iter().map(|p| [p.x, p.y, p.z]))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vector3<f64>>, D::Error> {
+        let triples = Vec::<[f64; 3]>::deserialize(d)?;
+        Ok(triples.into_iter().map(Vector3::from).collect())
+    }
 }
 
 /// Sends one aggregate (sphere centres in `a`) to `Characterise`.

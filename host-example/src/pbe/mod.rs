@@ -13,17 +13,21 @@
 
 pub mod cache;
 pub mod chart;
+pub mod distribution;
 pub mod ensemble;
 pub mod kernel;
+#[cfg(feature = "mpi")]
+pub mod mpi_world;
 pub mod offsets;
 pub mod outputs;
 pub mod sectional;
 pub mod trajectories;
 
-use crate::service::Service;
+use crate::service::OnDemand;
 use cache::{CachedKernel, KernelInputs};
+use distribution::Group;
 use easd::stokesian::Model;
-use ensemble::Generation;
+use ensemble::{Generation, Member};
 use kernel::PairEfficiency;
 use sectional::Sectional;
 use std::path::PathBuf;
@@ -41,7 +45,7 @@ const COURANT: f64 = 0.05;
 
 /// A failure of the run: bad input (exit code 2; nothing computed, the cache untouched) or
 /// a failure while running (exit code 1).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum PbeError {
     /// The options or a kernel sample cannot give a prediction.
     Input(String),
@@ -192,16 +196,18 @@ impl PbeArgs {
 }
 
 /// The engine kernel: class speeds, then the efficiency of every pair `i < j` of at most
-/// `trajectory_spheres` spheres ([`measured`]), the others by [`extrapolate`].
+/// `trajectory_spheres` spheres ([`measured`]), the others by [`extrapolate`]. The members
+/// (one unit each, class by class) and then the pairs (in the order `j`, then `i`) are
+/// shared among the ranks of `group` ([`distribution`]); every rank gets the whole kernel.
 pub fn compute_kernel(
     inputs: &KernelInputs,
-    service: &mut Service,
+    group: &dyn Group,
+    service: &mut OnDemand,
 ) -> Result<CachedKernel, PbeError> {
     let start = Instant::now();
     let generation = Generation {
         df: inputs.df,
         kf: inputs.kf,
-        members: inputs.ensemble,
         seed: inputs.seed,
         model: inputs.model,
     };
@@ -211,57 +217,68 @@ pub fn compute_kernel(
         model: inputs.trajectory_model,
         step: inputs.step,
     };
-    let m = inputs.classes.len();
-    let progress = indicatif::ProgressBar::new((m + m * (m - 1) / 2) as u64);
-    progress.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} ({elapsed})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let mut members = Vec::with_capacity(m);
-    for &size in &inputs.classes {
-        progress.set_message(format!("characterising {size}-mers"));
-        members.push(ensemble::characterise_class(size, &generation, service)?);
-        progress.inc(1);
-    }
-    let classes: Vec<_> = inputs
-        .classes
-        .iter()
-        .zip(&members)
-        .map(|(&size, m)| ensemble::summary(size, m))
+    let sizes = &inputs.classes;
+    let pairs: Vec<(usize, usize)> = (0..sizes.len())
+        .flat_map(|j| (0..j).map(move |i| (i, j)))
+        .filter(|&(i, j)| sizes[i] + sizes[j] <= inputs.trajectory_spheres)
         .collect();
-    let mut efficiencies: Vec<PairEfficiency> = Vec::new();
-    for j in 0..m {
-        for i in
-            (0..j).filter(|&i| inputs.classes[i] + inputs.classes[j] <= inputs.trajectory_spheres)
-        {
-            progress.set_message(format!(
-                "trajectories {}-{}",
-                classes[i].size, classes[j].size
-            ));
-            let pair = trajectories::efficiency(
-                (i, j),
-                (&members[i], &members[j]),
-                (&classes[i], &classes[j]),
-                &sampling,
-                service,
-            )?;
-            efficiencies.push(measured(pair, &inputs.classes)?);
-            progress.inc(1);
-        }
-    }
-    progress.finish_and_clear();
-    if efficiencies.is_empty() {
+    if pairs.is_empty() {
         return Err(PbeError::Input(format!(
             "no pair of classes has at most --trajectory-spheres {} spheres: no efficiency can be computed",
             inputs.trajectory_spheres
         )));
     }
+    let per_class = inputs.ensemble;
+    let member_units = sizes.len() * per_class;
+    let progress = progress_bar(group, member_units, pairs.len());
+    let members: Vec<Member> = distribution::share(group, member_units, |u| {
+        let size = sizes[u / per_class];
+        progress.set_message(format!("characterising {size}-mers"));
+        let member =
+            ensemble::characterise_member(size, u % per_class, &generation, service.get()?)?;
+        progress.inc(1);
+        Ok(member)
+    })?;
+    let members: Vec<&[Member]> = members.chunks(per_class).collect();
+    let classes: Vec<_> = sizes
+        .iter()
+        .zip(&members)
+        .map(|(&size, m)| ensemble::summary(size, m))
+        .collect();
+    let efficiencies = distribution::share(group, pairs.len(), |u| {
+        let (i, j) = pairs[u];
+        progress.set_message(format!("trajectories {}-{}", sizes[i], sizes[j]));
+        let pair = trajectories::efficiency(
+            (i, j),
+            (members[i], members[j]),
+            (&classes[i], &classes[j]),
+            &sampling,
+            service.get()?,
+        )?;
+        progress.inc(1);
+        measured(pair, sizes)
+    })?;
+    progress.finish_and_clear();
     Ok(CachedKernel {
         inputs: inputs.clone(),
-        efficiencies: extrapolate(&inputs.classes, efficiencies),
+        efficiencies: extrapolate(sizes, efficiencies),
         classes,
         wall_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// Rank 0's progress over its own units of both batches; hidden on the other ranks.
+fn progress_bar(group: &dyn Group, members: usize, pairs: usize) -> indicatif::ProgressBar {
+    if group.rank() != 0 {
+        return indicatif::ProgressBar::hidden();
+    }
+    let own = |units| distribution::assigned(units, 0, group.size()).count();
+    let progress = indicatif::ProgressBar::new((own(members) + own(pairs)) as u64);
+    progress.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} ({elapsed})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    progress
 }
 
 /// A pair's sample, or bad input when no trajectory hit: its efficiency would be an
@@ -324,15 +341,32 @@ pub struct Prediction {
     pub states: Vec<Vec<f64>>,
 }
 
-/// Runs the job: kernel (cache or service), three predictions, outputs; returns the summary.
-pub fn run(args: &PbeArgs, service: &mut Service) -> Result<serde_json::Value, PbeError> {
+/// Runs the job: kernel (cache or service), three predictions, outputs; returns the summary
+/// on rank 0 of `group` and `None` on the others, which write no file.
+pub fn run(
+    args: &PbeArgs,
+    group: &dyn Group,
+    service: &mut OnDemand,
+) -> Result<Option<serde_json::Value>, PbeError> {
     let start = Instant::now();
     args.validate()?;
     let inputs = args.kernel_inputs();
-    let (kernel, source) = match cache::load(&args.cache, &inputs) {
+    let root = group.rank() == 0;
+    let cached = if root {
+        cache::load(&args.cache, &inputs)
+    } else {
+        None
+    };
+    // Rank 0 tells every rank whether it found the kernel (one collective).
+    let found = group.all_gather(&[u8::from(cached.is_some())])[0] == [1];
+    let (kernel, source) = match cached {
         Some(k) => (k, "cache"),
+        None if found => return Ok(None),
         None => {
-            let k = compute_kernel(&inputs, service)?;
+            let k = compute_kernel(&inputs, group, service)?;
+            if !root {
+                return Ok(None);
+            }
             cache::store(&args.cache, &k)?;
             (k, "computed")
         }
@@ -386,7 +420,7 @@ pub fn run(args: &PbeArgs, service: &mut Service) -> Result<serde_json::Value, P
         serde_json::to_string_pretty(&summary).unwrap_or_default(),
     )
     .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    Ok(summary)
+    Ok(Some(summary))
 }
 
 /// The initial class populations: `--initial-sizes` at equal number concentration, scaled

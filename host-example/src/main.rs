@@ -253,7 +253,7 @@ fn run(cli: &Cli) -> Result<String, Failure> {
 
 /// `pbe` on the ranks of this process's group (an MPI job with the `mpi` feature, else
 /// this process alone): rank 0 prints the summary or the error; the other ranks print
-/// nothing and exit with the same code.
+/// nothing and exit with the same code. The failure returned has been reported already.
 fn run_pbe(cli: &Cli, args: &pbe::PbeArgs, timeout: Duration) -> Result<String, Failure> {
     let group = pbe_group()?;
     match pbe_on(group.as_ref(), cli, args, timeout) {
@@ -261,11 +261,16 @@ fn run_pbe(cli: &Cli, args: &pbe::PbeArgs, timeout: Duration) -> Result<String, 
             .map(|s| serde_json::to_string_pretty(&s).unwrap_or_default())
             .unwrap_or_default()),
         Err(error) => {
-            let mut failure = Failure::from(error);
-            if group.rank() != 0 {
-                failure.message.clear();
+            // Said before MPI is finalised: once a rank has exited non-zero, mpirun may
+            // end the others at any moment.
+            let Failure { message, code } = Failure::from(error);
+            if group.rank() == 0 {
+                report(&message);
             }
-            Err(failure)
+            Err(Failure {
+                message: String::new(),
+                code,
+            })
         }
     }
 }
@@ -307,6 +312,11 @@ fn pbe_group() -> Result<Box<dyn Group>, String> {
     Ok(Box::new(pbe::distribution::Alone))
 }
 
+/// The one line of a failure, on stderr.
+fn report(message: &str) {
+    eprintln!("host-example: error: {message}");
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(&cli) {
@@ -317,9 +327,9 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(Failure { message, code }) => {
-            // Empty on the ranks of an MPI job other than 0, which reports for all.
+            // Empty when reported already (`pbe`, by rank 0 for all ranks).
             if !message.is_empty() {
-                eprintln!("host-example: error: {message}");
+                report(&message);
             }
             ExitCode::from(code)
         }

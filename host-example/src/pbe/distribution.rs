@@ -1,6 +1,6 @@
-//! Sharing the kernel's independent work units among the ranks of a group (one process, or
-//! the ranks of an MPI job, [`super::mpi_world`]) so that the merged result does not
-//! depend on the number of ranks.
+//! Sharing the kernel's independent work units among the ranks of a group (one process,
+//! or the ranks of an MPI job: `mpi_world`, with the `mpi` feature) so that the merged
+//! result does not depend on the number of ranks.
 //!
 //! Units are numbered `0..n` in the serial order; unit `u` belongs to rank `u mod K` of
 //! `K` (round robin: neighbouring units, whose costs are alike, land on different ranks).

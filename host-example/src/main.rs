@@ -7,7 +7,9 @@
 //! - `settle FILE`: terminal velocity and settled orientation of an aggregate (XYZ file).
 //! - `collide`: two linear trimers (thesis 8.2.2) advanced until contact or `--t-end`.
 //! - `pbe`: a population balance (sectional, fixed pivot) of aggregation by differential
-//!   sedimentation with its kernel from the service, see [`pbe`].
+//!   sedimentation with its kernel from the service, see [`pbe`]. Built with the `mpi`
+//!   feature, `mpirun -np K host-example pbe ...` shares the kernel's work among K ranks,
+//!   each with its own service ([`pbe::distribution`]).
 //!
 //! Exit codes: 0 success, 1 a failure while running, 2 bad input (`pbe`: nothing computed,
 //! the kernel cache untouched).

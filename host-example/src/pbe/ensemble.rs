@@ -135,3 +135,31 @@ pub fn summary(size: usize, members: &[Member]) -> ClassSpeed {
         members: members.len(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_member_crosses_between_ranks_bit_for_bit() {
+        // Values that a decimal round trip could alter: 0.1 + 0.2, a subnormal, -0.0.
+        let member = Member {
+            shape: vec![
+                Vector3::new(0.1 + 0.2, -0.0, 5e-324),
+                Vector3::new(1.0 / 3.0, -2.5, f64::MAX),
+            ],
+            speed: std::f64::consts::PI,
+            radius: 2.0_f64.sqrt(),
+            converged: true,
+        };
+        let config = bincode::config::standard();
+        let bytes = bincode::serde::encode_to_vec(&member, config).unwrap();
+        let (back, _): (Member, usize) = bincode::serde::decode_from_slice(&bytes, config).unwrap();
+        let bits = |m: &Member| -> Vec<u64> {
+            let shape = m.shape.iter().flat_map(|p| p.iter().copied());
+            shape.chain([m.speed, m.radius]).map(f64::to_bits).collect()
+        };
+        assert_eq!(bits(&back), bits(&member));
+        assert_eq!(back.converged, member.converged);
+    }
+}

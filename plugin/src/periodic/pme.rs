@@ -65,6 +65,8 @@ pub fn choose_grid(
     tolerance: f64,
     grid: Option<usize>,
 ) -> Result<GridParameters, PeriodicError> {
+    let log = (10.0 / tolerance).ln();
+    let support = ((2.0 * log / PI).ceil() as usize).max(4);
     let needed = needed_grid(cell, ewald.wave_cutoff);
     let grid: [usize; 3] = match grid {
         Some(m) => {
@@ -76,7 +78,8 @@ pub fn choose_grid(
             }
             [m; 3]
         }
-        None => needed.map(fft_friendly),
+        // A window must not wrap around the grid more than once.
+        None => needed.map(|n| fft_friendly(n.max(support))),
     };
     let points = grid.iter().try_fold(1usize, |p, &m| p.checked_mul(m));
     if points.is_none_or(|p| p > MAX_GRID_POINTS) {
@@ -85,8 +88,6 @@ pub fn choose_grid(
             limit: MAX_GRID_POINTS,
         });
     }
-    let log = (10.0 / tolerance).ln();
-    let support = ((2.0 * log / PI).ceil() as usize).max(4);
     let h = (0..3)
         .map(|k| cell.sides()[k] / grid[k] as f64)
         .fold(0.0, f64::max);

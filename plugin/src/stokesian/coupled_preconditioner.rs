@@ -77,20 +77,31 @@ impl BlockTriangular {
         })
     }
 
+    /// `M_tilde^-1` of one sphere.
+    pub fn self_resistance(&self) -> &Matrix6<f64> {
+        &self.self_resistance
+    }
+
+    /// `M_tilde^-1 v` (6 per sphere).
+    pub fn resist(&self, v: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; v.len()];
+        self.resist_into(v, &mut out);
+        out
+    }
+
+    fn resist_into(&self, v: &[f64], out: &mut [f64]) {
+        for (o, v) in out.chunks_exact_mut(FT_DOF).zip(v.chunks_exact(FT_DOF)) {
+            o.copy_from_slice((self.self_resistance * Vector6::from_column_slice(v)).as_slice());
+        }
+    }
+
     /// `out = P^-1 r` for `r = [r_1 (6 per sphere), r_2 (6 per body)]`.
     pub fn apply(&self, problem: &CoupledProblem, r: &[f64], out: &mut [f64]) {
         let spheres = problem.rigid.nrows();
         let (r1, r2) = r.split_at(spheres);
         let (z1, z2) = out.split_at_mut(spheres);
-        let resist = |v: &[f64], out: &mut [f64]| {
-            for (o, v) in out.chunks_exact_mut(FT_DOF).zip(v.chunks_exact(FT_DOF)) {
-                o.copy_from_slice(
-                    (self.self_resistance * Vector6::from_column_slice(v)).as_slice(),
-                );
-            }
-        };
         // z_1 <- M_tilde^-1 r_1 (kept), then z_2 = R_tilde^-1 (r_2 - S^T M_tilde^-1 r_1).
-        resist(r1, z1);
+        self.resist_into(r1, z1);
         let projected = problem.rigid.apply_transpose(z1);
         for (((z, r), p), inverse) in z2
             .chunks_exact_mut(6)
@@ -105,7 +116,7 @@ impl BlockTriangular {
         let u = problem.rigid.apply(z2);
         let lubrication = problem.near_field.apply(&u);
         let mut far = vec![0.0; spheres];
-        resist(&u, &mut far);
+        self.resist_into(&u, &mut far);
         for ((z, a), b) in z1.iter_mut().zip(&far).zip(&lubrication) {
             *z += a + b;
         }

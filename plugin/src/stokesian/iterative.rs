@@ -11,6 +11,7 @@
 //! mobility's entry error (`ewald_tolerance`) and the GMRES residual (`solver.tolerance`).
 
 use super::boundary::{lubrication_pairs, periodic_bodies};
+use super::coarse_correction::{CoarseMobility, TwoLevel};
 use super::coupled::{CoupledProblem, NearField};
 use super::coupled_preconditioner::{BlockTriangular, SingularBody};
 use super::model::Model;
@@ -51,6 +52,10 @@ pub enum Preconditioner {
     /// `Sigma^T (M_self^-1 + Delta) Sigma` for the Schur complement.
     #[default]
     BlockTriangular,
+    /// The block-triangular one followed by a coarse correction for the long-wave part of
+    /// `M` (the Ewald wave part at a small splitting parameter, on a coarse grid; see
+    /// `coarse_correction`).
+    TwoLevel,
 }
 
 /// What the iterative solve needs besides the geometry and the cell.
@@ -131,7 +136,7 @@ pub enum IterativeSdError {
 /// The SD mobility problem of one periodic configuration, ready to solve.
 pub struct IterativeSd {
     problem: CoupledProblem,
-    preconditioner: Option<BlockTriangular>,
+    preconditioner: Built,
     solver: GmresOptions,
     warnings: Vec<String>,
 }
@@ -181,11 +186,20 @@ impl IterativeSd {
             ),
             near_field: NearField::new(corrections, bodies.positions.len()),
         };
+        let local = || {
+            BlockTriangular::new(&problem, &periodic_self_mobility(&cell)?)
+                .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))
+        };
         let preconditioner = match options.preconditioner {
-            Preconditioner::None => None,
-            Preconditioner::BlockTriangular => Some(
-                BlockTriangular::new(&problem, &periodic_self_mobility(&cell)?)
-                    .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))?,
+            Preconditioner::None => Built::None,
+            Preconditioner::BlockTriangular => Built::Local(local()?),
+            Preconditioner::TwoLevel => Built::TwoLevel(
+                TwoLevel::new(
+                    &problem,
+                    local()?,
+                    CoarseMobility::new(cell, &bodies.positions)?,
+                )
+                .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))?,
             ),
         };
         Ok(Self {
@@ -237,22 +251,9 @@ impl IterativeSd {
         b[spheres..].copy_from_slice(external);
         let mut x = vec![0.0; b.len()];
         let apply = |v: &[f64], out: &mut [f64]| self.problem.apply(v, out);
-        let info = match &self.preconditioner {
-            None => gmres(
-                apply,
-                |v, out| out.copy_from_slice(v),
-                &b,
-                &mut x,
-                &self.solver,
-            )?,
-            Some(p) => gmres(
-                apply,
-                |v, out| p.apply(&self.problem, v, out),
-                &b,
-                &mut x,
-                &self.solver,
-            )?,
-        };
+        let precondition =
+            |v: &[f64], out: &mut [f64]| self.preconditioner.apply(&self.problem, v, out);
+        let info = gmres(apply, precondition, &b, &mut x, &self.solver)?;
         let xi = x.split_off(spheres);
         let hydrodynamic = |k: usize| -> Vec<Vector3<f64>> {
             x.chunks_exact(FT_DOF)
@@ -265,6 +266,24 @@ impl IterativeSd {
             stresslet: Vec::new(),
         };
         Ok(IterativeSolution { xi, loads, info })
+    }
+}
+
+/// The preconditioner as built.
+enum Built {
+    None,
+    Local(BlockTriangular),
+    TwoLevel(TwoLevel),
+}
+
+impl Built {
+    /// `out = P^-1 v` (the identity for none).
+    fn apply(&self, problem: &CoupledProblem, v: &[f64], out: &mut [f64]) {
+        match self {
+            Self::None => out.copy_from_slice(v),
+            Self::Local(p) => p.apply(problem, v, out),
+            Self::TwoLevel(p) => p.apply(problem, v, out),
+        }
     }
 }
 

@@ -89,14 +89,19 @@ fn dense_velocities(
         .unwrap()
 }
 
-/// The iterative solve with the default (block-triangular) preconditioner.
-fn preconditioned(config: &Configuration, cell: PeriodicCell, model: Model) -> IterativeSd {
-    IterativeSd::new(
-        config,
-        cell,
-        &options(model, Preconditioner::BlockTriangular),
-    )
-    .unwrap()
+/// The two preconditioners every answer is checked with: each must leave the answer of
+/// the same system.
+const PRECONDITIONERS: [Preconditioner; 2] =
+    [Preconditioner::BlockTriangular, Preconditioner::TwoLevel];
+
+/// The iterative solve with `preconditioner`.
+fn preconditioned(
+    config: &Configuration,
+    cell: PeriodicCell,
+    model: Model,
+    preconditioner: Preconditioner,
+) -> IterativeSd {
+    IterativeSd::new(config, cell, &options(model, preconditioner)).unwrap()
 }
 
 /// Largest difference relative to the largest velocity.
@@ -121,12 +126,17 @@ fn random_suspensions_agree_with_the_dense_engine() {
     for (model, seed) in [(Model::RpyFt, 11), (Model::SdFt, 12)] {
         let (config, cell) = suspension(40, 0.1, seed);
         let f = loads(config.n_bodies(), seed);
-        let sd = preconditioned(&config, cell, model);
-        let (xi, info) = sd.body_velocities(&f).unwrap();
-        assert!(info.residual <= GMRES);
         let dense = dense_velocities(&config, cell, model, &f);
-        let diff = relative_difference(&xi, &dense);
-        assert!(diff < AGREEMENT, "{model}: {diff:e} ({info:?})");
+        for preconditioner in PRECONDITIONERS {
+            let sd = preconditioned(&config, cell, model, preconditioner);
+            let (xi, info) = sd.body_velocities(&f).unwrap();
+            assert!(info.residual <= GMRES);
+            let diff = relative_difference(&xi, &dense);
+            assert!(
+                diff < AGREEMENT,
+                "{model} {preconditioner:?}: {diff:e} ({info:?})"
+            );
+        }
     }
 }
 
@@ -139,11 +149,23 @@ fn sphere_loads_agree_with_the_dense_engine() {
     // the dense velocities (forces are `O(1)`, so the velocity tolerance applies).
     let (config, cell) = rigid_bodies();
     let f = loads(config.n_bodies(), 9);
-    let sd = preconditioned(&config, cell, Model::SdFt);
-    let solution = sd.solve(&f).unwrap();
     let dense = dense_system(&config, cell, Model::SdFt);
     let xi = dense.body_velocities(&f).unwrap();
     let expected = dense.sphere_loads(&xi, &[0.0; 5]).unwrap();
+    for preconditioner in PRECONDITIONERS {
+        let sd = preconditioned(&config, cell, Model::SdFt, preconditioner);
+        check_sphere_loads(&config, &f, &sd.solve(&f).unwrap(), &expected);
+    }
+}
+
+/// The solved sphere loads against the dense engine's `expected`, and their sums against
+/// the external loads `f`.
+fn check_sphere_loads(
+    config: &Configuration,
+    f: &[f64],
+    solution: &IterativeSolution,
+    expected: &SphereLoads,
+) {
     let flat = |l: &SphereLoads| -> Vec<f64> {
         l.force
             .iter()
@@ -151,7 +173,7 @@ fn sphere_loads_agree_with_the_dense_engine() {
             .flat_map(|(f, t)| f.iter().chain(t.iter()).copied().collect::<Vec<_>>())
             .collect()
     };
-    let diff = relative_difference(&flat(&solution.loads), &flat(&expected));
+    let diff = relative_difference(&flat(&solution.loads), &flat(expected));
     assert!(diff < AGREEMENT, "sphere loads differ by {diff:e}");
     let body_of = config.body_of();
     for body in 0..config.n_bodies() {
@@ -172,11 +194,51 @@ fn rigid_bodies_agree_with_the_dense_engine() {
     let (config, cell) = rigid_bodies();
     let f = loads(config.n_bodies(), 5);
     for model in [Model::RpyFt, Model::SdFt] {
-        let sd = preconditioned(&config, cell, model);
-        let (xi, info) = sd.body_velocities(&f).unwrap();
         let dense = dense_velocities(&config, cell, model, &f);
-        let diff = relative_difference(&xi, &dense);
-        assert!(diff < AGREEMENT, "{model}: {diff:e} ({info:?})");
+        for preconditioner in PRECONDITIONERS {
+            let sd = preconditioned(&config, cell, model, preconditioner);
+            let (xi, info) = sd.body_velocities(&f).unwrap();
+            let diff = relative_difference(&xi, &dense);
+            assert!(
+                diff < AGREEMENT,
+                "{model} {preconditioner:?}: {diff:e} ({info:?})"
+            );
+        }
+    }
+}
+
+/// Tolerance between the two preconditioners' answers to the same system: both solve it
+/// to the relative residual `GMRES`, so they differ by at most the body mobility (`<= ~20`
+/// here, as in [`AGREEMENT`]) times twice that residual, `4e-9`; 1e-8 leaves room for
+/// rounding. The far field is the same PME operator in both, so no Ewald error enters.
+const SAME_SYSTEM: f64 = 1e-8;
+
+#[test]
+fn the_two_level_preconditioner_leaves_the_same_answer() {
+    // A denser suspension (phi = 0.2, 100 spheres: many lubricated pairs and the case
+    // where the block-triangular preconditioner needs the most iterations of these tests)
+    // and the rigid bodies. Iteration counts are deterministic: measured 46 (block
+    // triangular) against 30 (two level) on the suspension, 18 and 18 on the rigid bodies
+    // (docs/performance.md). A coarse step that does nothing would leave exactly the
+    // block-triangular count, so on the suspension a strict drop is asserted as the guard
+    // that the coarse step acts; the size of the drop is not asserted.
+    for (suspended, (config, cell)) in [(true, suspension(100, 0.2, 71)), (false, rigid_bodies())] {
+        let f = loads(config.n_bodies(), 71);
+        let solve = |preconditioner| {
+            preconditioned(&config, cell, Model::SdFt, preconditioner)
+                .body_velocities(&f)
+                .unwrap()
+        };
+        let (local, local_info) = solve(Preconditioner::BlockTriangular);
+        let (two_level, two_level_info) = solve(Preconditioner::TwoLevel);
+        let diff = relative_difference(&two_level, &local);
+        assert!(
+            diff < SAME_SYSTEM,
+            "{diff:e} ({local_info:?} vs {two_level_info:?})"
+        );
+        if suspended {
+            assert!(two_level_info.iterations < local_info.iterations);
+        }
     }
 }
 
@@ -208,7 +270,7 @@ fn lone_spheres_without_lubrication_take_two_iterations() {
     // ends after exactly two steps (a third only if rounding left the residual above the
     // tolerance), whatever the spectrum of M.
     let (config, cell) = suspension(40, 0.1, 51);
-    let sd = preconditioned(&config, cell, Model::RpyFt);
+    let sd = preconditioned(&config, cell, Model::RpyFt, Preconditioner::BlockTriangular);
     let info = sd.body_velocities(&loads(config.n_bodies(), 51)).unwrap().1;
     assert!(info.iterations <= 3, "{info:?}");
 }

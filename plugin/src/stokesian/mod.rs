@@ -3,6 +3,7 @@
 
 mod auto;
 mod boundary;
+mod coarse_correction;
 mod correction_table;
 mod coupled;
 mod coupled_preconditioner;

@@ -1,17 +1,19 @@
 //! Benchmark (not a test): the periodic SD mobility solve (sd-ft, or rpy-ft) of a settling random
 //! suspension, every sphere its own body and the same force `(0, 0, -1)` on each, at
-//! volume fraction 0.1: the matrix-free iterative solve ([`easd::stokesian::IterativeSd`],
-//! PME far field, GMRES to relative residual 1e-3) against the dense engine
+//! volume fraction PHI (default 0.1): the matrix-free iterative solve
+//! ([`easd::stokesian::IterativeSd`], PME far field, GMRES to relative residual 1e-3 by default), once
+//! with the block-triangular and once with the two-level preconditioner, against the dense engine
 //! ([`easd::stokesian::StokesianSystem`], dense Ewald matrix and Cholesky) where it fits.
-//! Both far fields use the Ewald entry tolerance 1e-4. Times are wall times of build +
+//! Both far fields use the same Ewald entry tolerance (default 1e-4). Times are wall times of build +
 //! solve (one run each); each case runs in a child process so that its peak resident
-//! memory (VmHWM) is its own. The dense child also runs the iterative solve and prints the
+//! memory (VmHWM) is its own. The dense child also runs the iterative solve (two-level) and prints the
 //! largest velocity difference between the two, relative to the largest velocity.
 //!
-//! `cargo run --release -p easd --example bench_periodic_sd [-- N1,N2,... [CUTOFF [DENSE_MAX [MODEL]]]]`
+//! `cargo run --release -p easd --example bench_periodic_sd [-- N1,N2,... [CUTOFF [DENSE_MAX [MODEL [PHI [EWALD,GMRES]]]]]]`
 //! (defaults `1000,10000`, the engine's lubrication cut-off (12 a for F/T), dense only up to
-//! DENSE_MAX = 2000 spheres, MODEL `sd-ft`; `rpy-ft` is the far-field-only problem). Prints a Markdown table, the same rows as CSV
-//! (`n,method,seconds,iterations,peak_mib`) and the fitted exponent of the iterative time.
+//! DENSE_MAX = 2000 spheres, MODEL `sd-ft`; `rpy-ft` is the far-field-only problem; PHI 0.1;
+//! Ewald entry tolerance 1e-4 and GMRES relative residual 1e-3). Prints a Markdown table, the same rows as CSV
+//! (`n,method,seconds,iterations,peak_mib`) and the fitted exponent of each preconditioner's time.
 
 mod common;
 
@@ -25,14 +27,14 @@ use easd::stokesian::{
 };
 use std::time::Instant;
 
-const PHI: f64 = 0.1;
-const EWALD_TOLERANCE: f64 = 1e-4;
-const SOLVER_TOLERANCE: f64 = 1e-3;
+const DEFAULT_PHI: f64 = 0.1;
+const DEFAULT_EWALD_TOLERANCE: f64 = 1e-4;
+const DEFAULT_SOLVER_TOLERANCE: f64 = 1e-3;
 /// Smallest surface gap of the random sequential addition (units of `a`).
 const MIN_GAP: f64 = 0.01;
 
-fn scene(n: usize) -> (Configuration, PeriodicCell) {
-    let side = (n as f64 * 4.0 * std::f64::consts::PI / 3.0 / PHI).cbrt();
+fn scene(n: usize, phi: f64) -> (Configuration, PeriodicCell) {
+    let side = (n as f64 * 4.0 * std::f64::consts::PI / 3.0 / phi).cbrt();
     let cell = PeriodicCell::cubic(side).expect("cell");
     let x = random_suspension(n, &cell, MIN_GAP, 2012 + n as u64).expect("suspension");
     let labels: Vec<i64> = (0..n as i64).collect();
@@ -52,23 +54,38 @@ fn near_field(cutoff: Option<f64>) -> NearFieldOptions {
     }
 }
 
+/// One benchmark case: the model, the size, the lubrication cut-off and the volume fraction.
+#[derive(Clone, Copy)]
+struct Case {
+    model: Model,
+    n: usize,
+    cutoff: Option<f64>,
+    phi: f64,
+    /// Ewald entry tolerance of both far fields.
+    ewald: f64,
+    /// GMRES relative residual.
+    solver: f64,
+}
+
 /// The iterative solve: `(velocities, seconds, iterations, lubricated pairs)`.
-fn iterative(model: Model, n: usize, cutoff: Option<f64>) -> (Vec<f64>, f64, usize, usize) {
-    let (config, cell) = scene(n);
+fn iterative(case: Case, preconditioner: Preconditioner) -> (Vec<f64>, f64, usize, usize) {
+    let (config, cell) = scene(case.n, case.phi);
     let options = IterativeSdOptions {
-        model,
-        near_field: near_field(cutoff),
-        ewald_tolerance: EWALD_TOLERANCE,
+        model: case.model,
+        near_field: near_field(case.cutoff),
+        ewald_tolerance: case.ewald,
         solver: GmresOptions {
-            tolerance: SOLVER_TOLERANCE,
+            tolerance: case.solver,
             restart: 30,
             max_iterations: 300,
         },
-        preconditioner: Preconditioner::BlockTriangular,
+        preconditioner,
     };
     let start = Instant::now();
     let sd = IterativeSd::new(&config, cell, &options).expect("iterative SD");
-    let (xi, info) = sd.body_velocities(&settling_force(n)).expect("converges");
+    let (xi, info) = sd
+        .body_velocities(&settling_force(case.n))
+        .expect("converges");
     (
         xi,
         start.elapsed().as_secs_f64(),
@@ -77,48 +94,59 @@ fn iterative(model: Model, n: usize, cutoff: Option<f64>) -> (Vec<f64>, f64, usi
     )
 }
 
-/// Child: one case; prints `seconds iterations pairs peak_mib error`.
-fn child(model: Model, case: &str, n: usize, cutoff: Option<f64>) {
-    match case {
-        "iterative" => {
-            let (_, seconds, iterations, pairs) = iterative(model, n, cutoff);
-            println!("{seconds} {iterations} {pairs} {} nan", peak_memory_mib());
-        }
-        _ => {
-            let (config, cell) = scene(n);
-            let options = SdOptions {
-                model,
-                near_field: near_field(cutoff),
-                boundary: Boundary::Periodic {
-                    cell,
-                    tolerance: EWALD_TOLERANCE,
-                },
-            };
-            let start = Instant::now();
-            let system = StokesianSystem::new(&config, &options).expect("dense SD");
-            let dense = system
-                .body_velocities(&settling_force(n))
-                .expect("dense solve");
-            let seconds = start.elapsed().as_secs_f64();
-            let peak = peak_memory_mib();
-            let (xi, ..) = iterative(model, n, cutoff);
-            let scale = dense.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let error = xi
-                .iter()
-                .zip(&dense)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-                / scale;
-            println!("{seconds} 0 {} {peak} {error}", system.lubricated_pairs());
-        }
-    }
+/// The dense solve with the iterative one (two-level) beside it: prints
+/// `seconds 0 pairs peak_mib difference`.
+fn dense_child(case: Case) {
+    let (config, cell) = scene(case.n, case.phi);
+    let options = SdOptions {
+        model: case.model,
+        near_field: near_field(case.cutoff),
+        boundary: Boundary::Periodic {
+            cell,
+            tolerance: case.ewald,
+        },
+    };
+    let start = Instant::now();
+    let system = StokesianSystem::new(&config, &options).expect("dense SD");
+    let dense = system
+        .body_velocities(&settling_force(case.n))
+        .expect("dense solve");
+    let seconds = start.elapsed().as_secs_f64();
+    let peak = peak_memory_mib();
+    let (xi, ..) = iterative(case, Preconditioner::TwoLevel);
+    let scale = dense.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let error = xi
+        .iter()
+        .zip(&dense)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        / scale;
+    println!("{seconds} 0 {} {peak} {error}", system.lubricated_pairs());
+}
+
+/// Child: one method (`block-triangular`, `two-level` or `dense`); prints
+/// `seconds iterations pairs peak_mib error`.
+fn child(method: &str, case: Case) {
+    let preconditioner = match method {
+        "block-triangular" => Preconditioner::BlockTriangular,
+        "two-level" => Preconditioner::TwoLevel,
+        _ => return dense_child(case),
+    };
+    let (_, seconds, iterations, pairs) = iterative(case, preconditioner);
+    println!("{seconds} {iterations} {pairs} {} nan", peak_memory_mib());
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.len() > 1 && args[1] == "--child" {
-        let cutoff = args[4].parse().ok();
-        let model = args[5].parse().expect("MODEL");
-        child(model, &args[2], args[3].parse().expect("N"), cutoff);
+        let case = Case {
+            n: args[3].parse().expect("N"),
+            cutoff: args[4].parse().ok(),
+            model: args[5].parse().expect("MODEL"),
+            phi: args[6].parse().expect("PHI"),
+            ewald: args[7].parse().expect("EWALD"),
+            solver: args[8].parse().expect("GMRES"),
+        };
+        child(&args[2], case);
         return;
     }
     let sizes = common::sizes(args.get(1), "1000,10000");
@@ -132,50 +160,62 @@ fn main() {
         .map_or("sd-ft", |s| s.as_str())
         .parse()
         .expect("MODEL");
+    let phi: f64 = args.get(5).map_or(DEFAULT_PHI, |s| s.parse().expect("PHI"));
+    let (ewald, solver) =
+        args.get(6)
+            .map_or((DEFAULT_EWALD_TOLERANCE, DEFAULT_SOLVER_TOLERANCE), |s| {
+                let (e, g) = s.split_once(',').expect("EWALD,GMRES");
+                (e.parse().expect("EWALD"), g.parse().expect("GMRES"))
+            });
     let model_name = model.to_string();
     println!(
-        "{model}, phi = {PHI}, min gap {MIN_GAP}, Ewald tolerance {EWALD_TOLERANCE:e}, GMRES tolerance {SOLVER_TOLERANCE:e}, lubrication cut-off {cutoff_name}\n"
+        "{model}, phi = {phi}, min gap {MIN_GAP}, Ewald tolerance {ewald:e}, GMRES tolerance {solver:e}, lubrication cut-off {cutoff_name}\n"
     );
     println!("| N | method | build + solve (s) | GMRES iterations | lubricated pairs | peak memory (MiB) | difference to dense |");
     println!("|---|---|---|---|---|---|---|");
-    let mut fit = Vec::new();
+    let mut fits: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
     let mut csv = Vec::new();
+    let methods = ["block-triangular", "two-level", "dense"];
     for &n in &sizes {
-        for case in ["iterative", "dense"] {
-            if case == "dense" && n > dense_max {
+        for (m, method) in methods.into_iter().enumerate() {
+            if method == "dense" && n > dense_max {
                 continue;
             }
-            let v = match common::child_numbers(
-                &[case, &n.to_string(), &cutoff_name, &model_name],
-                5,
-            ) {
+            let args = [
+                method,
+                &n.to_string(),
+                &cutoff_name,
+                &model_name,
+                &phi.to_string(),
+                &ewald.to_string(),
+                &solver.to_string(),
+            ];
+            let v = match common::child_numbers(&args, 5) {
                 Ok(v) => v,
                 Err(stderr) => {
-                    println!("| {n} | {case} | failed: {stderr} |");
+                    println!("| {n} | {method} | failed: {stderr} |");
                     continue;
                 }
             };
-            if case == "iterative" {
+            if let Some(fit) = fits.get_mut(m) {
                 fit.push((n as f64, v[0]));
             }
+            let iterations = if method == "dense" {
+                "-".to_string()
+            } else {
+                format!("{}", v[1])
+            };
+            let difference = if v[4].is_nan() {
+                "-".to_string()
+            } else {
+                format!("{:.1e}", v[4])
+            };
             println!(
-                "| {n} | {case} | {:.3} | {} | {} | {:.0} | {} |",
-                v[0],
-                if case == "iterative" {
-                    format!("{}", v[1])
-                } else {
-                    "-".into()
-                },
-                v[2],
-                v[3],
-                if v[4].is_nan() {
-                    "-".into()
-                } else {
-                    format!("{:.1e}", v[4])
-                }
+                "| {n} | {method} | {:.3} | {iterations} | {} | {:.0} | {difference} |",
+                v[0], v[2], v[3],
             );
             csv.push(format!(
-                "{n},{case}-{model}-rc{cutoff_name},{:.4},{},{:.0}",
+                "{n},{method}-{model}-rc{cutoff_name},{:.4},{},{:.0}",
                 v[0], v[1], v[3]
             ));
         }
@@ -184,10 +224,12 @@ fn main() {
     for row in &csv {
         println!("{row}");
     }
-    if fit.len() >= 2 {
-        println!(
-            "\niterative build + solve time ~ N^{:.2} (least squares over the iterative rows)",
-            common::scaling_exponent(&fit)
-        );
+    for (fit, method) in fits.iter().zip(methods) {
+        if fit.len() >= 2 {
+            println!(
+                "\n{method}: build + solve time ~ N^{:.2} (least squares over its rows)",
+                common::scaling_exponent(fit)
+            );
+        }
     }
 }

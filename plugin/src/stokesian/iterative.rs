@@ -192,15 +192,15 @@ impl IterativeSd {
         };
         let preconditioner = match options.preconditioner {
             Preconditioner::None => Built::None,
-            Preconditioner::BlockTriangular => Built::Local(local()?),
-            Preconditioner::TwoLevel => Built::TwoLevel(
+            Preconditioner::BlockTriangular => Built::Local(Box::new(local()?)),
+            Preconditioner::TwoLevel => Built::TwoLevel(Box::new(
                 TwoLevel::new(
                     &problem,
                     local()?,
                     CoarseMobility::new(cell, &bodies.positions)?,
                 )
                 .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))?,
-            ),
+            )),
         };
         Ok(Self {
             problem,
@@ -272,8 +272,8 @@ impl IterativeSd {
 /// The preconditioner as built.
 enum Built {
     None,
-    Local(BlockTriangular),
-    TwoLevel(TwoLevel),
+    Local(Box<BlockTriangular>),
+    TwoLevel(Box<TwoLevel>),
 }
 
 impl Built {

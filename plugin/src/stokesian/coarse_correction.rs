@@ -50,7 +50,7 @@
 //! whatever the coarse operator's accuracy.
 
 use super::coupled::CoupledProblem;
-use super::coupled_preconditioner::{BlockTriangular, SingularBody};
+use super::coupled_preconditioner::{inverted, BlockTriangular, SingularBody};
 use crate::periodic::pme::{choose_grid, SpectralEwald};
 use crate::periodic::{choose_parameters, PeriodicCell, PeriodicError};
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -118,15 +118,10 @@ impl TwoLevel {
             let p = rigid.sphere_block(sphere);
             blocks[body] += p.transpose() * local.self_resistance() * p;
         }
-        let fits = blocks
-            .into_iter()
-            .enumerate()
-            .map(|(body, block)| block.try_inverse().ok_or(SingularBody(body)))
-            .collect::<Result<_, _>>()?;
         Ok(Self {
             local,
             coarse,
-            fits,
+            fits: inverted(blocks)?,
         })
     }
 

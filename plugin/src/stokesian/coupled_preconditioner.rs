@@ -37,6 +37,15 @@ pub(crate) struct BlockTriangular {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct SingularBody(pub usize);
 
+/// The inverse of every body's `6 x 6` block, or the first body whose block is singular.
+pub(crate) fn inverted(blocks: Vec<Matrix6<f64>>) -> Result<Vec<Matrix6<f64>>, SingularBody> {
+    blocks
+        .into_iter()
+        .enumerate()
+        .map(|(body, block)| block.try_inverse().ok_or(SingularBody(body)))
+        .collect()
+}
+
 impl BlockTriangular {
     /// Builds and inverts the per-body blocks of `problem` with `self_mobility` the
     /// periodic self block (diagonal in an orthorhombic cell by its reflection symmetries,
@@ -66,14 +75,9 @@ impl BlockTriangular {
                 }
             }
         }
-        let body_inverses = blocks
-            .into_iter()
-            .enumerate()
-            .map(|(body, block)| block.try_inverse().ok_or(SingularBody(body)))
-            .collect::<Result<_, _>>()?;
         Ok(Self {
             self_resistance,
-            body_inverses,
+            body_inverses: inverted(blocks)?,
         })
     }
 

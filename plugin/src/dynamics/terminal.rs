@@ -430,7 +430,7 @@ impl SteadyKinematics {
         let c = &self.c;
         let mut states: Vec<TerminalState> = Vec::new();
         let scale = c.norm();
-        for estimate in c.complex_eigenvalues().iter() {
+        for estimate in eigenvalue_estimates(c) {
             if estimate.im.abs() > 1e-9 * scale {
                 continue;
             }
@@ -484,6 +484,44 @@ fn null_vector(b: &Matrix3<f64>) -> Vector3<f64> {
         .max_by(|x, y| x.norm().total_cmp(&y.norm()))
         .expect("three candidates");
     best.try_normalize(0.0).unwrap_or_else(Vector3::x)
+}
+
+/// Iterations allowed to nalgebra's Schur form of a `3 x 3` matrix (its unbounded form
+/// can cycle forever on nearly defective matrices; a few dozen suffice otherwise).
+const SCHUR_ITERATIONS: usize = 1000;
+
+/// The eigenvalues of `C`: from its Schur form, or, where that does not converge, the
+/// roots of the characteristic polynomial `l^3 - tr(C) l^2 + m l - det(C)`
+/// (`m = (tr(C)^2 - tr(C^2))/2`), shifted to the depressed cubic `t^3 + p t + q`,
+/// `l = t + tr(C)/3`, and solved by Viete's trigonometric form for three real roots and
+/// Cardano's for one (Press et al., *Numerical Recipes*, 3rd ed., 5.6). Estimates only:
+/// each real one is refined by Newton's method ([`refine_eigenpair`]).
+fn eigenvalue_estimates(c: &Matrix3<f64>) -> Vec<Complex<f64>> {
+    if let Some(schur) = nalgebra::linalg::Schur::try_new(*c, f64::EPSILON, SCHUR_ITERATIONS) {
+        return schur.complex_eigenvalues().iter().copied().collect();
+    }
+    characteristic_roots(c)
+}
+
+/// The roots of the characteristic polynomial of `C` ([`eigenvalue_estimates`]).
+fn characteristic_roots(c: &Matrix3<f64>) -> Vec<Complex<f64>> {
+    let trace = c.trace();
+    let m = 0.5 * (trace * trace - (c * c).trace());
+    let shift = trace / 3.0;
+    let p = m - trace * trace / 3.0;
+    let q = -2.0 * shift.powi(3) + shift * m - c.determinant();
+    let real = |t: f64| Complex::new(t + shift, 0.0);
+    if p < 0.0 && 4.0 * p.powi(3) + 27.0 * q * q <= 0.0 {
+        let r = 2.0 * (-p / 3.0).sqrt();
+        let phi = (3.0 * q / (p * r)).clamp(-1.0, 1.0).acos() / 3.0;
+        return (0..3)
+            .map(|k| real(r * (phi - 2.0 * std::f64::consts::PI * k as f64 / 3.0).cos()))
+            .collect();
+    }
+    let root = (q * q / 4.0 + p.powi(3) / 27.0).max(0.0).sqrt();
+    let (u, v) = ((-q / 2.0 + root).cbrt(), (-q / 2.0 - root).cbrt());
+    let (re, im) = (-(u + v) / 2.0 + shift, 3f64.sqrt() / 2.0 * (u - v));
+    vec![real(u + v), Complex::new(re, im), Complex::new(re, -im)]
 }
 
 /// Newton's method on `F(n, lambda) = [(C - lambda I) n; (1 - n.n)/2]`, Jacobian
@@ -667,6 +705,34 @@ mod tests {
         let force = Vector3::new(0.0, -n, 0.0);
         let states = terminal_states(&mobility, &force, 6.0, &TerminalOptions::default()).unwrap();
         (mobility, states, force)
+    }
+
+    #[test]
+    fn the_characteristic_roots_are_the_eigenvalues() {
+        // Similar to diag(1, 2, 3) (three real roots, Viete) and to a block with the
+        // eigenvalues 2 and 1 +- 3i (one real root, Cardano): exact up to rounding.
+        let t = Matrix3::new(1.0, 2.0, 0.5, -1.0, 3.0, 1.0, 0.3, 0.0, 2.0);
+        let inverse = t.try_inverse().unwrap();
+        let cases = [
+            (
+                Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 3.0)),
+                vec![(1.0, 0.0), (2.0, 0.0), (3.0, 0.0)],
+            ),
+            (
+                Matrix3::new(2.0, 0.0, 0.0, 0.0, 1.0, -3.0, 0.0, 3.0, 1.0),
+                vec![(2.0, 0.0), (1.0, 3.0), (1.0, -3.0)],
+            ),
+        ];
+        for (d, expected) in cases {
+            let roots = characteristic_roots(&(t * d * inverse));
+            for (re, im) in expected {
+                let closest = roots
+                    .iter()
+                    .map(|z| (z - Complex::new(re, im)).norm())
+                    .fold(f64::INFINITY, f64::min);
+                assert!(closest < 1e-10, "{re} + {im}i not among {roots:?}");
+            }
+        }
     }
 
     #[test]

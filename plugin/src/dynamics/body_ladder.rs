@@ -401,22 +401,51 @@ mod tests {
 
     #[test]
     fn one_near_group_is_the_full_dense_solve() {
-        // Every body in one group: the group's own sd-fts solve, which is the dense one
-        // up to rounding, posed in another frame. The bodies' touching spheres (gap 1e-6 a)
-        // give pair entries up to 2.5e5 and a resistance conditioned to match, so rounding
-        // reaches ~1e-11 of the velocities (8.5e-12 with directly evaluated pairs, 1.3e-11
-        // with the tables): tolerance 5e-11.
+        // Every body in one group: the group's own response (R Sigma by two solves, then
+        // R_b^-1) answers the loads as the dense body resistance (Y^T Y by one solve) does,
+        // up to rounding. (`ladder_twists` itself hands such a scene to the dense solve.)
+        // The bodies' touching spheres (gap 1e-6 a) give pair entries up to 2.5e5 and a
+        // resistance conditioned to match, so rounding reaches ~1e-11 of the velocities
+        // (8.5e-12 with directly evaluated pairs, 1.3e-11 with the tables): tolerance 5e-11.
         let centres = [
             Vector3::zeros(),
             Vector3::new(7.0, 1.0, 0.0),
             Vector3::new(1.0, 8.0, 2.0),
         ];
-        let mut scene = scene_of(&[5, 3, 4], &centres);
+        let scene = scene_of(&[5, 3, 4], &centres);
         let sd = SdOptions::default();
-        let dense = full_twists(&scene, &poses(&scene), &sd, 0.0).unwrap();
-        let grouped = ladder(&mut scene, &sd, 1e6);
-        let d = difference(&dense, &grouped);
+        let p = poses(&scene);
+        let response = group_response(&scene, &p, &[0, 1, 2], &sd).unwrap();
+        let mut loads = Vec::new();
+        for ((body, pose), c) in scene.bodies.iter().zip(&p).zip(&response.body_centres) {
+            let force = scene.force_per_sphere * body.offsets.len() as f64;
+            let torque = body.torque + (pose.x - c).cross(&force);
+            loads.extend(force.iter().chain(torque.iter()));
+        }
+        let grouped = &response.mobility * DVector::from_vec(loads.clone());
+        let mut positions = Vec::new();
+        let mut labels = Vec::new();
+        for (k, (body, pose)) in scene.bodies.iter().zip(&p).enumerate() {
+            positions.extend(body.offsets.iter().map(|d| pose.x + pose.q * d));
+            labels.extend(std::iter::repeat_n(k as i64, body.offsets.len()));
+        }
+        let config = Configuration::new(positions, &labels).unwrap();
+        let dense = crate::stokesian::StokesianSystem::new(&config, &sd)
+            .unwrap()
+            .body_velocities(&loads)
+            .unwrap();
+        let scale = dense.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let d = grouped
+            .iter()
+            .zip(&dense)
+            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()))
+            / scale;
         assert!(d < 5e-11, "{d:e}");
+        // And the ladder's answer for the scene is that dense solve.
+        let mut laddered = scene_of(&[5, 3, 4], &centres);
+        let twists = ladder(&mut laddered, &sd, 1e6);
+        let full = full_twists(&laddered, &poses(&laddered), &sd, 0.0).unwrap();
+        assert!(difference(&full, &twists) < 5e-11);
     }
 
     #[test]

@@ -85,10 +85,11 @@ impl MultipoleFarField {
     /// `C rhs`: each column's sphere motions projected on the basis (`k N` rows).
     fn lifted(&self, rhs: MatRef<'_, f64>) -> Mat<f64> {
         let k = size(self.order);
+        let coupling = rigid_coupling();
         let mut big = Mat::<f64>::zeros(self.spheres * k, rhs.ncols());
         for c in 0..rhs.ncols() {
             for s in 0..self.spheres {
-                for &(basis, slot, value) in &rigid_coupling() {
+                for &(basis, slot, value) in &coupling {
                     big[(s * k + basis, c)] += value * rhs[(s * FT_DOF + slot, c)];
                 }
             }

@@ -3,7 +3,8 @@
 //!
 //! `cargo run --release -p easd --example dynamics_study -- [OUT_DIR] [PART]`
 //! (default `docs/figures`, all parts; PART: scenes, map, stability, dterror, dlca,
-//! regimes, periodic: the collision boundary in the thesis' periodic cell of 40 a). Writes PNG
+//! regimes, periodic: the collision boundary in the thesis' periodic cell of 40 a, held: the
+//! boundary with the lower trimer held at rest). Writes PNG
 //! figures and CSV tables into OUT_DIR and prints the summaries recorded in
 //! `docs/dynamics.md`.
 
@@ -119,13 +120,16 @@ fn scenes(out: &Path) -> Result<()> {
 /// Outcome of one collision run: `None` (pass) or the contact and the upper trimer's
 /// inclination then.
 fn collide(dx: f64, dz: f64, dt: f64) -> Result<Hit> {
-    collide_in(dx, dz, dt, &SdOptions::default())
+    collide_in(dx, dz, dt, &SdOptions::default(), false)
 }
 
 /// [`collide`] with model and boundary `sd` (in a periodic cell "passed" is judged on the
-/// nearest image of the upper trimer).
-fn collide_in(dx: f64, dz: f64, dt: f64, sd: &SdOptions) -> Result<Hit> {
+/// nearest image of the upper trimer), the lower trimer held at rest if `hold_lower`.
+fn collide_in(dx: f64, dz: f64, dt: f64, sd: &SdOptions, hold_lower: bool) -> Result<Hit> {
     let mut s = TrimerScene::Collision { dx, dz, d_min: 4.0 }.build()?;
+    if hold_lower {
+        s.held = vec![s.bodies[0].label];
+    }
     let options = AdvanceOptions {
         sd: *sd,
         ..stop(Integrator::Rk4, dt)
@@ -181,17 +185,17 @@ fn regime(hit: &Hit) -> usize {
 
 /// The dx (or dz) at which contact turns into passing, by bisection to 0.005 a.
 fn boundary(along_x: bool, dt: f64) -> Result<f64> {
-    boundary_in(along_x, dt, &SdOptions::default())
+    boundary_in(along_x, dt, &SdOptions::default(), false)
 }
 
-/// [`boundary`] with model and boundary `sd`.
-fn boundary_in(along_x: bool, dt: f64, sd: &SdOptions) -> Result<f64> {
+/// [`boundary`] with model and boundary `sd`, the lower trimer held if `hold_lower`.
+fn boundary_in(along_x: bool, dt: f64, sd: &SdOptions, hold_lower: bool) -> Result<f64> {
     let (mut lo, mut hi) = (0.0, 4.0);
     let run = |d: f64| {
         if along_x {
-            collide_in(d, 0.0, dt, sd)
+            collide_in(d, 0.0, dt, sd, hold_lower)
         } else {
-            collide_in(0.0, d, dt, sd)
+            collide_in(0.0, d, dt, sd, hold_lower)
         }
     };
     while hi - lo > 0.005 {
@@ -567,7 +571,7 @@ fn periodic(out: &Path) -> Result<()> {
     let offsets: Vec<f64> = (0..=22).map(|k| 0.1 * k as f64).collect();
     let hits: Vec<(f64, Hit)> = offsets
         .par_iter()
-        .map(|&dx| Ok((dx, collide_in(dx, 0.0, 0.1, &sd)?)))
+        .map(|&dx| Ok((dx, collide_in(dx, 0.0, 0.1, &sd, false)?)))
         .collect::<Result<_>>()?;
     let mut csv = String::from("dx,outcome,t_contact,upper_sphere,phi_deg\n");
     for (dx, hit) in &hits {
@@ -585,8 +589,8 @@ fn periodic(out: &Path) -> Result<()> {
     std::fs::write(out.join("collision_regimes_periodic.csv"), &csv)?;
     print!("{csv}");
     let (bx, bz) = rayon::join(
-        || boundary_in(true, 0.1, &sd),
-        || boundary_in(false, 0.1, &sd),
+        || boundary_in(true, 0.1, &sd, false),
+        || boundary_in(false, 0.1, &sd, false),
     );
     let (bx, bz) = (bx?, bz?);
     println!(
@@ -596,6 +600,29 @@ fn periodic(out: &Path) -> Result<()> {
         start.elapsed().as_secs_f64(),
         rayon::current_num_threads()
     );
+    Ok(())
+}
+
+/// The collision boundary in free space with the lower trimer held at rest (a collector,
+/// as in the single-collector studies thesis 8.2.2 compares with) beside both trimers free,
+/// `sd-fts`, RK4 at `dt = 0.05` and 0.025 (the step's effect on the boundary).
+fn held(_out: &Path) -> Result<()> {
+    let sd = SdOptions::default();
+    for dt in [0.05, 0.025] {
+        for hold_lower in [true, false] {
+            let (bx, bz) = rayon::join(
+                || boundary_in(true, dt, &sd, hold_lower),
+                || boundary_in(false, dt, &sd, hold_lower),
+            );
+            let (bx, bz) = (bx?, bz?);
+            println!(
+                "{}, dt = {dt}: collision boundary dx = {bx:.3} a (eta_x = {:.3}), dz = {bz:.3} a (eta_z = {:.3})",
+                if hold_lower { "lower trimer held" } else { "both free" },
+                bx * bx / 4.0,
+                bz * bz / 16.0,
+            );
+        }
+    }
     Ok(())
 }
 
@@ -624,6 +651,9 @@ fn main() -> Result<()> {
     }
     if matches!(part, "all" | "periodic") {
         periodic(&out)?;
+    }
+    if matches!(part, "all" | "held") {
+        held(&out)?;
     }
     Ok(())
 }

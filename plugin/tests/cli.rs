@@ -457,6 +457,43 @@ fn collide_reports_a_contact_and_writes_an_extended_xyz_trajectory() {
 }
 
 #[test]
+fn collide_with_the_lower_trimer_held_misses_where_the_free_pair_collides() {
+    // At dx = 1.5 a the free pair collides (its boundary is 1.893 a) and the upper trimer
+    // passes a held lower one (boundary 1.037 a; docs/dynamics.md, "Collision map").
+    let free = json(&easd(&["collide", "--dx", "1.5", "--dt", "0.1", "--json"]));
+    assert_eq!(
+        (free["outcome"].as_str(), free["held"].clone()),
+        (Some("contact"), serde_json::json!([])),
+        "{free}"
+    );
+    let held = json(&easd(&[
+        "collide",
+        "--dx",
+        "1.5",
+        "--dt",
+        "0.1",
+        "--hold-lower",
+        "--json",
+    ]));
+    assert_eq!(
+        (held["outcome"].as_str(), held["held"].clone()),
+        (Some("pass"), serde_json::json!([0])),
+        "{held}"
+    );
+    assert_one_line_error(
+        &easd(&[
+            "collide",
+            "--hold-lower",
+            "--boundary",
+            "periodic",
+            "--box",
+            "30",
+        ]),
+        "free-space only",
+    );
+}
+
+#[test]
 fn periodic_drag_reports_the_cell_and_refuses_bad_cells() {
     // One sphere of a simple cubic array, phi = 0.027 (L = 5.3733): Hasimoto's RPY value
     // 1/(1 - 2.83729748/L + (4 pi/3)/L^3) = 2.00415 to the 1e-8 Ewald tolerance.

@@ -523,6 +523,9 @@ pub(super) fn collide_command(args: &CollideArgs) -> Result<String, CliError> {
     check_every(args.every)?;
     let boundary = scene_boundary(&args.boundary)?;
     let mut scene = trimer_scene(args)?.build()?;
+    if args.hold_lower {
+        scene.held = vec![scene.bodies[0].label];
+    }
     let model = collide_model(args, &scene, &boundary)?;
     let options = collide_options(args, integrator, model, boundary);
     let mut recording = Recording::new(args);
@@ -612,6 +615,7 @@ impl Encounter {
             },
             "dx": args.dx,
             "dz": args.dz,
+            "held": scene.held,
             "model": self.model.name(),
             "integrator": self.integrator.name(),
             "dt": args.dt,

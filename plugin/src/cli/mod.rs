@@ -102,6 +102,10 @@ pub struct CollideArgs {
     /// Contact distance (surface gap), units of a.
     #[arg(long, default_value_t = 0.0008)]
     pub contact_distance: f64,
+    /// Hold the lower trimer (aggregate 1) at rest, a collector, as the single-collector
+    /// studies the thesis compares with do (8.2.2); free space only.
+    #[arg(long)]
+    pub hold_lower: bool,
     /// Merge bodies on contact (with --sticking-probability) instead of stopping.
     #[arg(long)]
     pub merge: bool,

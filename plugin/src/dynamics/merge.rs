@@ -17,7 +17,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// image nearest body `a` (from the contact's [`super::contacts::PairGap`]): the merged
 /// body joins `a` to that image, so its spheres are contiguous, and its reference point is
 /// then wrapped into the cell (a lattice translation of the whole body). In free space
-/// `shift` is zero.
+/// `shift` is zero. The merged body is held at rest if either body was.
 pub(crate) fn merge_bodies(
     scene: &mut Scene,
     (a, b): (usize, usize),
@@ -56,7 +56,12 @@ pub(crate) fn merge_bodies(
             .collect(),
         torque,
     };
+    let merged_label = merged.label;
     scene.bodies[first] = merged;
+    if scene.held.iter().any(|&l| l == labels.0 || l == labels.1) {
+        scene.held.retain(|&l| l != labels.0 && l != labels.1);
+        scene.held.push(merged_label);
+    }
     scene
         .non_sticking
         .retain(|&(x, y)| ![x, y].iter().any(|l| *l == labels.0 || *l == labels.1));

@@ -33,6 +33,8 @@ mod cell;
 #[cfg(test)]
 mod cell_tests;
 mod contacts;
+#[cfg(test)]
+mod held_tests;
 mod history;
 mod integrators;
 mod lie;

@@ -60,6 +60,11 @@ pub struct Scene {
     pub force_per_sphere: Vector3<f64>,
     /// Simulated time, `a/u0`.
     pub time: f64,
+    /// Labels of the bodies held at rest (a collector, a body on a wall): they neither
+    /// translate nor rotate, whatever force and torque that takes, and the others move in
+    /// the flow they disturb; a body merged with a held one is held. Free space and the
+    /// whole scene's dense solve only (default: none).
+    pub held: Vec<i64>,
     /// Label pairs of bodies that touched without sticking; not reported again until
     /// their gap exceeds twice the contact distance.
     pub(crate) non_sticking: Vec<(i64, i64)>,
@@ -75,6 +80,7 @@ impl PartialEq for Scene {
         self.bodies == other.bodies
             && self.force_per_sphere == other.force_per_sphere
             && self.time == other.time
+            && self.held == other.held
             && self.non_sticking == other.non_sticking
     }
 }
@@ -88,6 +94,7 @@ impl Scene {
             bodies,
             force_per_sphere: -Vector3::y(),
             time: 0.0,
+            held: Vec::new(),
             non_sticking: Vec::new(),
             rung1: None,
             ladder: None,
@@ -258,6 +265,11 @@ impl Scene {
                     b.label
                 )));
             }
+        }
+        if let Some(label) = self.held.iter().find(|l| !labels.contains(l)) {
+            return Err(DynamicsError::Input(format!(
+                "held body {label} is not a body of the scene"
+            )));
         }
         if !self.force_per_sphere.iter().all(|c| c.is_finite()) || !self.time.is_finite() {
             return Err(DynamicsError::Input(

@@ -66,14 +66,26 @@ pub(crate) fn prepare(
     coupling: BodyCoupling,
 ) -> Result<(), DynamicsError> {
     let periodic = sd.boundary != Boundary::Free;
+    if periodic && !scene.held.is_empty() {
+        return Err(DynamicsError::Options(
+            "bodies held at rest are free-space only: in a periodic cell the force that holds them would drive a mean flow".into(),
+        ));
+    }
     scene.ladder = match coupling {
-        BodyCoupling::Ladder { near_gap } if !periodic && scene.bodies.len() > 1 => Some(
-            LadderCache::refreshed(scene.ladder.take(), scene, sd, near_gap)?,
-        ),
+        BodyCoupling::Ladder { near_gap }
+            if !periodic && scene.bodies.len() > 1 && scene.held.is_empty() =>
+        {
+            Some(LadderCache::refreshed(
+                scene.ladder.take(),
+                scene,
+                sd,
+                near_gap,
+            )?)
+        }
         _ => None,
     };
     match scene.bodies.as_slice() {
-        [body] if !periodic => {
+        [body] if !periodic && scene.held.is_empty() => {
             if !scene.rung1.as_ref().is_some_and(|c| c.is_for(body, sd)) {
                 scene.rung1 = Some(Rung1Cache::new(body, sd)?);
             }
@@ -108,6 +120,7 @@ pub(crate) fn twists_at(
 ) -> Result<Vec<Twist>, DynamicsError> {
     let f = scene.force_per_sphere;
     let twists = match (&scene.rung1, scene.bodies.as_slice()) {
+        _ if !scene.held.is_empty() => full_twists(scene, poses, sd, contact_distance)?,
         (Some(cache), [body]) => {
             let pose = poses[0];
             let force = f * body.offsets.len() as f64;
@@ -163,7 +176,12 @@ fn full_twists_from(
         let torque_c = body.torque + (pose.x - c).cross(&force);
         external.extend(force.iter().chain(torque_c.iter()));
     }
-    let mobility = SceneMobility::new(&config, sd, iterative_from)?;
+    let free: Vec<bool> = scene
+        .bodies
+        .iter()
+        .map(|b| !scene.held.contains(&b.label))
+        .collect();
+    let mobility = SceneMobility::new(&config, sd, iterative_from, &free)?;
     let mut xi = mobility.solve(&DVector::from_vec(external))?;
     let rows = contact_rows(scene, &config, &centroids, contact_distance, sd);
     if !rows.is_empty() {
@@ -189,6 +207,15 @@ fn full_twists_from(
 enum SceneMobility {
     /// The Cholesky factor of the dense body resistance.
     Dense(nalgebra::Cholesky<f64, nalgebra::Dyn>),
+    /// Some bodies held at rest: the Cholesky factor of the free bodies' block `R_ff` of
+    /// the body resistance and their unknowns (`6 B_free` indices into `6 B`). With the held
+    /// bodies' twists zero, `R_ff xi_f = [F, T]_f` (the held bodies' loads are whatever
+    /// holds them), and `xi` is zero on the held bodies.
+    Held {
+        cholesky: nalgebra::Cholesky<f64, nalgebra::Dyn>,
+        free: Vec<usize>,
+        dof: usize,
+    },
     /// A periodic scene of [`ITERATIVE_FROM_SPHERES`] spheres or more with an F/T model:
     /// the matrix-free solve (PME far field, sparse lubrication, GMRES to
     /// [`crate::stokesian::GMRES_TOLERANCE`]), which needs memory and time per product linear in `N` (times
@@ -198,8 +225,30 @@ enum SceneMobility {
 
 impl SceneMobility {
     /// The mobility of `config`, matrix-free in a periodic cell (F/T models) from
-    /// `iterative_from` spheres.
+    /// `iterative_from` spheres; `free[b]` is false for a body held at rest.
     fn new(
+        config: &Configuration,
+        sd: &SdOptions,
+        iterative_from: usize,
+        free: &[bool],
+    ) -> Result<Self, DynamicsError> {
+        if free.iter().all(|&f| f) {
+            return Self::all_free(config, sd, iterative_from);
+        }
+        let resistance = StokesianSystem::new(config, sd)?.body_resistance();
+        let free: Vec<usize> = (0..6 * free.len()).filter(|k| free[k / 6]).collect();
+        let block = resistance.select_rows(&free).select_columns(&free);
+        let cholesky = block
+            .cholesky()
+            .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
+        Ok(Self::Held {
+            cholesky,
+            free,
+            dof: resistance.nrows(),
+        })
+    }
+
+    fn all_free(
         config: &Configuration,
         sd: &SdOptions,
         iterative_from: usize,
@@ -224,6 +273,18 @@ impl SceneMobility {
     fn solve(&self, load: &DVector<f64>) -> Result<DVector<f64>, DynamicsError> {
         match self {
             Self::Dense(cholesky) => Ok(cholesky.solve(load)),
+            Self::Held {
+                cholesky,
+                free,
+                dof,
+            } => {
+                let xi = cholesky.solve(&load.select_rows(free));
+                let mut out = DVector::zeros(*dof);
+                for (&k, v) in free.iter().zip(xi.iter()) {
+                    out[k] = *v;
+                }
+                Ok(out)
+            }
             Self::Iterative(solve) => {
                 let (xi, _) = solve.body_velocities(load.as_slice())?;
                 Ok(DVector::from_vec(xi))
@@ -470,7 +531,7 @@ mod tests {
         )
         .unwrap();
         assert!(matches!(
-            SceneMobility::new(&config, &sd, 0).unwrap(),
+            SceneMobility::new(&config, &sd, 0, &[true; 3]).unwrap(),
             SceneMobility::Iterative(_)
         ));
     }

@@ -11,7 +11,7 @@
 //! `cargo run --release -p easd --example bench_periodic_steps [-- N1,N2,... [MODEL [EWALD [DIR]]]]`
 //! (defaults `1000,2000,5000,10000`, `sd-ft` (`rpy-ft` is the far field alone), and the
 //! engine's Ewald entry tolerance [`DEFAULT_EWALD_TOLERANCE`]). Prints a Markdown table,
-//! the rows as CSV (`n,model,bodies,box,seconds,evaluations,peak_mib`) and the fitted
+//! the rows as CSV (`n,model,bodies,box,seconds,evaluations,peak_mib,gmres_iterations`) and the fitted
 //! exponents of the time per step and of the memory; with `DIR`, also writes the CSV to
 //! `DIR/periodic_steps.csv` and the chart of both against `N` to `DIR/periodic_steps.png`.
 
@@ -95,7 +95,8 @@ fn scene(n: usize, model: Model, ewald_tolerance: f64) -> (Scene, SdOptions) {
     (scene, sd)
 }
 
-/// One step in this process: prints `bodies box seconds evaluations peak_mib`.
+/// One step in this process: prints `bodies box seconds evaluations peak_mib
+/// gmres_iterations`.
 fn child(n: usize, model: Model, ewald_tolerance: f64) {
     let (mut scene, sd) = scene(n, model, ewald_tolerance);
     let side = match sd.boundary {
@@ -113,10 +114,11 @@ fn child(n: usize, model: Model, ewald_tolerance: f64) {
     let report = advance(&mut scene, DT, &options).expect("advance");
     let seconds = start.elapsed().as_secs_f64();
     println!(
-        "{} {side} {seconds} {} {}",
+        "{} {side} {seconds} {} {} {}",
         scene.bodies.len(),
         report.evaluations,
-        peak_memory_mib()
+        peak_memory_mib(),
+        report.linear_iterations
     );
 }
 
@@ -136,31 +138,33 @@ fn main() {
     let tolerance: f64 = args
         .get(2)
         .map_or(DEFAULT_EWALD_TOLERANCE, |t| t.parse().expect("tolerance"));
-    println!("| spheres | bodies | box (a) | one RK4 step (s) | evaluations | peak memory (MiB) |");
-    println!("|---|---|---|---|---|---|");
+    println!("| spheres | bodies | box (a) | one RK4 step (s) | evaluations | GMRES iterations | peak memory (MiB) |");
+    println!("|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     for n in ns {
-        match child_numbers(&[&n.to_string(), model.name(), &tolerance.to_string()], 5) {
+        match child_numbers(&[&n.to_string(), model.name(), &tolerance.to_string()], 6) {
             Ok(v) => {
                 println!(
-                    "| {n} | {} | {:.1} | {:.2} | {} | {:.0} |",
-                    v[0], v[1], v[2], v[3], v[4]
+                    "| {n} | {} | {:.1} | {:.2} | {} | {} | {:.0} |",
+                    v[0], v[1], v[2], v[3], v[5], v[4]
                 );
                 rows.push((n, v));
             }
-            Err(e) => println!("| {n} | failed: {e} | | | | |"),
+            Err(e) => println!("| {n} | failed: {e} | | | | | |"),
         }
     }
-    let mut csv = String::from("n,model,bodies,box,seconds,evaluations,peak_mib\n");
+    let mut csv =
+        String::from("n,model,bodies,box,seconds,evaluations,peak_mib,gmres_iterations\n");
     for (n, v) in &rows {
         csv += &format!(
-            "{n},{},{},{:.3},{:.4},{},{:.0}\n",
+            "{n},{},{},{:.3},{:.4},{},{:.0},{}\n",
             model.name(),
             v[0],
             v[1],
             v[2],
             v[3],
-            v[4]
+            v[4],
+            v[5]
         );
     }
     println!("\n{csv}");

@@ -629,6 +629,7 @@ impl Encounter {
             "shortened_steps": report.shortened_steps,
             "rejected_steps": report.rejected_steps,
             "evaluations": report.evaluations,
+            "linear_iterations": report.linear_iterations,
             "min_gap": report.min_gap,
             "inclination_deg": inclination,
             "wall_s": self.wall_s,

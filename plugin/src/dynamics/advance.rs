@@ -42,7 +42,7 @@ use super::options::{validate, AdvanceOptions, OnContact};
 use super::report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 use super::scene::Scene;
 use super::steppers::{adams, bs32, cf4, euler, Eval, Step};
-use super::velocities::{poses, prepare, twists_at};
+use super::velocities::{poses, prepare, twists_at, WarmStart};
 use crate::geometry::GeometryError;
 use crate::periodic::{PeriodicCell, PeriodicError};
 use crate::stokesian::SdError;
@@ -92,6 +92,7 @@ pub fn advance_observed(
             min_gap: f64::INFINITY,
             ..AdvanceReport::default()
         },
+        warm: WarmStart::default(),
     };
     let start = scene.time;
     let t_end = start + duration;
@@ -172,6 +173,8 @@ struct Run<'a> {
     /// The periodic cell, if any.
     cell: Option<PeriodicCell>,
     report: AdvanceReport,
+    /// The last matrix-free solution, the next one's starting point.
+    warm: WarmStart,
 }
 
 /// An overlap found while evaluating velocities (in free space or through the periodic
@@ -210,12 +213,19 @@ impl Run<'_> {
 
     fn finish(&mut self, scene: &Scene, start: f64) -> AdvanceReport {
         self.report.t_reached = scene.time - start;
+        self.report.linear_iterations = self.warm.iterations;
         std::mem::take(&mut self.report)
     }
 
     fn eval(&mut self, scene: &Scene, p: &[Pose]) -> Result<Vec<Twist>, DynamicsError> {
         self.report.evaluations += 1;
-        twists_at(scene, p, &self.o.sd, self.o.contact_distance)
+        twists_at(
+            scene,
+            p,
+            &self.o.sd,
+            self.o.contact_distance,
+            &mut self.warm,
+        )
     }
 
     /// `None`: some pair overlaps; `Some(true)`: an active gap at or below the contact
@@ -243,9 +253,10 @@ impl Run<'_> {
         let radii = radii(scene);
         let mut count = 0;
         let o = self.o;
+        let warm = &mut self.warm;
         let mut eval = |p: &[Pose]| {
             count += 1;
-            twists_at(scene, p, &o.sd, o.contact_distance)
+            twists_at(scene, p, &o.sd, o.contact_distance, warm)
         };
         let eval: &mut Eval = &mut eval;
         let step = match o.integrator {

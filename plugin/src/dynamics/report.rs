@@ -46,6 +46,10 @@ pub struct AdvanceReport {
     pub rejected_steps: usize,
     /// Velocity evaluations (each one a mobility problem, or a rung-1 product).
     pub evaluations: usize,
+    /// GMRES iterations of the matrix-free solves (periodic scenes from
+    /// [`ITERATIVE_FROM_SPHERES`](crate::stokesian::ITERATIVE_FROM_SPHERES) spheres); 0
+    /// when every solve was direct.
+    pub linear_iterations: usize,
     /// Contacts, in time order.
     pub events: Vec<ContactEvent>,
     /// Merges performed.

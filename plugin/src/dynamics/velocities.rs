@@ -107,16 +107,29 @@ pub(crate) fn poses(scene: &Scene) -> Vec<Pose> {
         .collect()
 }
 
+/// What one run of evaluations carries from one matrix-free solve to the next: the last
+/// solution of the coupled system, the next solve's starting point (RK stages and steps
+/// move the spheres little, so GMRES starts near its answer and stops on the same residual
+/// test), and the GMRES iterations spent.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct WarmStart {
+    last: Option<Vec<f64>>,
+    /// GMRES iterations of every matrix-free solve so far.
+    pub(crate) iterations: usize,
+}
+
 /// Velocities of the scene's bodies if they stood at `poses` (the scene's geometry and
 /// loads, other poses). Call [`prepare`] first: it chose rung 1, the body-level ladder or
 /// the full dense solve. Bounced pairs within `contact_distance` are kept from approaching
 /// by normal contact forces (in the full solve: a scene with bounced pairs is not
-/// laddered). Every returned twist is finite.
+/// laddered). A matrix-free solve starts from `warm` and leaves its solution there. Every
+/// returned twist is finite.
 pub(crate) fn twists_at(
     scene: &Scene,
     poses: &[Pose],
     sd: &SdOptions,
     contact_distance: f64,
+    warm: &mut WarmStart,
 ) -> Result<Vec<Twist>, DynamicsError> {
     let f = scene.force_per_sphere;
     let twists = match (&scene.rung1, scene.bodies.as_slice()) {
@@ -134,7 +147,14 @@ pub(crate) fn twists_at(
         }
         _ => match &scene.ladder {
             Some(cache) if scene.non_sticking.is_empty() => ladder_twists(scene, cache, poses, sd)?,
-            _ => full_twists(scene, poses, sd, contact_distance)?,
+            _ => full_twists_from(
+                scene,
+                poses,
+                sd,
+                contact_distance,
+                ITERATIVE_FROM_SPHERES,
+                warm,
+            )?,
         },
     };
     match twists.iter().all(Twist::is_finite) {
@@ -151,16 +171,25 @@ pub(super) fn full_twists(
     sd: &SdOptions,
     contact_distance: f64,
 ) -> Result<Vec<Twist>, DynamicsError> {
-    full_twists_from(scene, poses, sd, contact_distance, ITERATIVE_FROM_SPHERES)
+    full_twists_from(
+        scene,
+        poses,
+        sd,
+        contact_distance,
+        ITERATIVE_FROM_SPHERES,
+        &mut WarmStart::default(),
+    )
 }
 
-/// [`full_twists`], solved matrix-free in a periodic cell from `iterative_from` spheres.
+/// [`full_twists`], solved matrix-free in a periodic cell from `iterative_from` spheres
+/// (starting from `warm`).
 fn full_twists_from(
     scene: &Scene,
     poses: &[Pose],
     sd: &SdOptions,
     contact_distance: f64,
     iterative_from: usize,
+    warm: &mut WarmStart,
 ) -> Result<Vec<Twist>, DynamicsError> {
     let mut positions = Vec::with_capacity(scene.n_spheres());
     let mut labels = Vec::with_capacity(scene.n_spheres());
@@ -182,7 +211,7 @@ fn full_twists_from(
         .map(|b| !scene.held.contains(&b.label))
         .collect();
     let mobility = SceneMobility::new(&config, sd, iterative_from, &free)?;
-    let mut xi = mobility.solve(&DVector::from_vec(external))?;
+    let mut xi = mobility.solve_warm(&DVector::from_vec(external), warm)?;
     let rows = contact_rows(scene, &config, &centroids, contact_distance, sd);
     if !rows.is_empty() {
         xi += constraint_correction(&mobility, &xi, &rows)?;
@@ -267,6 +296,24 @@ impl SceneMobility {
             .cholesky()
             .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
         Ok(Self::Dense(cholesky))
+    }
+
+    /// `R_body^-1 load`, a matrix-free solve started from `warm` (which then holds its
+    /// solution and counts its iterations).
+    fn solve_warm(
+        &self,
+        load: &DVector<f64>,
+        warm: &mut WarmStart,
+    ) -> Result<DVector<f64>, DynamicsError> {
+        match self {
+            Self::Iterative(solve) => {
+                let solution = solve.solve_from(load.as_slice(), warm.last.as_deref())?;
+                warm.iterations += solution.info.iterations;
+                warm.last = Some(solution.unknowns);
+                Ok(DVector::from_vec(solution.xi))
+            }
+            _ => self.solve(load),
+        }
     }
 
     /// `R_body^-1 load`.
@@ -408,6 +455,7 @@ pub fn body_velocities(
         &poses(scene),
         sd,
         super::options::DEFAULT_CONTACT_DISTANCE,
+        &mut WarmStart::default(),
     )
 }
 
@@ -514,8 +562,9 @@ mod tests {
         let mut sd = periodic(10.0);
         sd.model = crate::stokesian::Model::SdFt;
         let at = poses(&scene);
-        let dense = full_twists_from(&scene, &at, &sd, 0.01, usize::MAX).unwrap();
-        let free = full_twists_from(&scene, &at, &sd, 0.01, 0).unwrap();
+        let cold = || WarmStart::default();
+        let dense = full_twists_from(&scene, &at, &sd, 0.01, usize::MAX, &mut cold()).unwrap();
+        let free = full_twists_from(&scene, &at, &sd, 0.01, 0, &mut cold()).unwrap();
         let scale = dense.iter().map(|t| t.v.norm()).fold(0.0, f64::max);
         for (d, f) in dense.iter().zip(&free) {
             assert!((d.v - f.v).norm() < 1e-6 * scale, "{d:?} {f:?}");

@@ -238,6 +238,19 @@ impl IterativeSd {
     /// hydrodynamic loads on every sphere (the solved total sphere forces `f = R u`,
     /// negated) under external loads `external` (`[F, T]` per body).
     pub fn solve(&self, external: &[f64]) -> Result<IterativeSolution, IterativeSdError> {
+        self.solve_from(external, None)
+    }
+
+    /// [`Self::solve`] with GMRES started from `guess`, the [`IterativeSolution::unknowns`]
+    /// of an earlier solve of the same bodies (ignored when its length differs). The stop
+    /// test is the same, `|b - A x| <= tol |b|`, so the answer is as accurate as from zero;
+    /// from the solution at a nearby configuration (the previous stage or step) it starts
+    /// with a small residual and needs fewer iterations.
+    pub fn solve_from(
+        &self,
+        external: &[f64],
+        guess: Option<&[f64]>,
+    ) -> Result<IterativeSolution, IterativeSdError> {
         let spheres = self.problem.rigid.nrows();
         let bodies = self.problem.rigid.ncols();
         if external.len() != bodies {
@@ -249,11 +262,15 @@ impl IterativeSd {
         }
         let mut b = vec![0.0; self.problem.len()];
         b[spheres..].copy_from_slice(external);
-        let mut x = vec![0.0; b.len()];
+        let mut x = match guess {
+            Some(g) if g.len() == b.len() && g.iter().all(|v| v.is_finite()) => g.to_vec(),
+            _ => vec![0.0; b.len()],
+        };
         let apply = |v: &[f64], out: &mut [f64]| self.problem.apply(v, out);
         let precondition =
             |v: &[f64], out: &mut [f64]| self.preconditioner.apply(&self.problem, v, out);
         let info = gmres(apply, precondition, &b, &mut x, &self.solver)?;
+        let unknowns = x.clone();
         let xi = x.split_off(spheres);
         let hydrodynamic = |k: usize| -> Vec<Vector3<f64>> {
             x.chunks_exact(FT_DOF)
@@ -265,7 +282,12 @@ impl IterativeSd {
             torque: hydrodynamic(3),
             stresslet: Vec::new(),
         };
-        Ok(IterativeSolution { xi, loads, info })
+        Ok(IterativeSolution {
+            xi,
+            loads,
+            info,
+            unknowns,
+        })
     }
 }
 
@@ -296,6 +318,9 @@ pub struct IterativeSolution {
     pub loads: SphereLoads,
     /// How GMRES went.
     pub info: SolveInfo,
+    /// Every unknown of the coupled system (the sphere forces, then `xi`): the starting
+    /// point for [`IterativeSd::solve_from`] at a nearby configuration.
+    pub unknowns: Vec<f64>,
 }
 
 /// The `6 x 6` periodic self mobility of one sphere in `cell` (dense Ewald sum of one block).

@@ -360,11 +360,8 @@ impl Run<'_> {
     /// Smallest gap of an active pair at poses `p`, minus the contact distance.
     fn active_excess(&self, scene: &Scene, p: &[Pose]) -> f64 {
         self.snapshot(scene, p)
-            .pair_gaps(&radii(scene), f64::INFINITY)
-            .iter()
-            .filter(|g| active(scene, g))
-            .map(|g| g.gap)
-            .fold(f64::INFINITY, f64::min)
+            .closest_where(&radii(scene), |g| active(scene, g))
+            .map_or(f64::INFINITY, |g| g.gap)
             - self.o.contact_distance
     }
 
@@ -426,9 +423,7 @@ impl Run<'_> {
         }
         let closest = self
             .snapshot(scene, &poses(scene))
-            .pair_gaps(&radii(scene), f64::INFINITY)
-            .into_iter()
-            .min_by(|a, b| a.gap.total_cmp(&b.gap));
+            .closest_where(&radii(scene), |_| true);
         Err(DynamicsError::Overlap {
             t: scene.time,
             bodies: closest.map_or([0, 0], |g| {
@@ -511,12 +506,14 @@ impl Run<'_> {
     fn contacts_now(&mut self, scene: &mut Scene) -> Result<ControlFlow<()>, DynamicsError> {
         let delta = self.o.contact_distance;
         loop {
-            let gaps = self
-                .snapshot(scene, &poses(scene))
-                .pair_gaps(&radii(scene), f64::INFINITY);
-            for g in &gaps {
+            let snapshot = self.snapshot(scene, &poses(scene));
+            let radii = radii(scene);
+            if let Some(g) = snapshot.closest_where(&radii, |_| true) {
                 self.report.min_gap = self.report.min_gap.min(g.gap);
             }
+            // Every pair within twice the contact distance: the contacts, and the bounced
+            // pairs still in their zone (a pair not listed is farther apart).
+            let gaps = snapshot.pair_gaps(&radii, 2.0 * delta);
             let labelled: Vec<(i64, i64, f64)> = gaps
                 .iter()
                 .map(|g| {

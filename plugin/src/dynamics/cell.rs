@@ -194,9 +194,7 @@ impl Scene {
             self.bodies.iter().map(|b| b.offsets.as_slice()).collect();
         let radii: Vec<f64> = self.bodies.iter().map(Body::bounding_radius).collect();
         super::contacts::Snapshot::at(&offsets, &super::velocities::poses(self), Some(cell))
-            .pair_gaps(&radii, f64::INFINITY)
-            .iter()
-            .map(|g| g.gap)
-            .fold(f64::INFINITY, f64::min)
+            .closest_where(&radii, |_| true)
+            .map_or(f64::INFINITY, |g| g.gap)
     }
 }

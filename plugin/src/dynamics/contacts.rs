@@ -18,7 +18,8 @@
 //! keeps every bounding radius below `L_min / 2`.
 
 use super::lie::{Pose, Twist};
-use crate::periodic::PeriodicCell;
+use crate::geometry::point_pairs_within;
+use crate::periodic::{neighbour_lists, PeriodicCell};
 use nalgebra::Vector3;
 
 /// The closest spheres of two bodies.
@@ -136,35 +137,100 @@ impl Snapshot {
     /// `radii[b]`: the bounding radius of body `b` about its reference point. Exact for
     /// Hermite snapshots too as long as their spheres stay within the bounding radius,
     /// which holds to `O(h^4)`; the caller re-integrates before acting on a sample.
+    ///
+    /// The body pairs tried are those whose reference points are closer than
+    /// `2 max(radii) + within` (a cell list of the reference points, in a cell by minimum
+    /// image), a superset of those whose bounding spheres come within `within`, so the work
+    /// grows as the number of bodies, not its square; `within = inf` tries every pair.
     pub fn pair_gaps(&self, radii: &[f64], within: f64) -> Vec<PairGap> {
-        let nb = self.centres.len();
         let mut out = Vec::new();
-        for a in 0..nb {
-            for b in a + 1..nb {
-                let mut best: Option<PairGap> = None;
-                for shift in self.image_shifts(a, b) {
-                    let d = self.centres[b] + shift - self.centres[a];
-                    if d.norm() - radii[a] - radii[b] > within {
-                        continue;
-                    }
-                    for (i, pi) in self.spheres[a].iter().enumerate() {
-                        for (j, pj) in self.spheres[b].iter().enumerate() {
-                            let gap = (pj + shift - pi).norm() - 2.0;
-                            if best.is_none_or(|g| gap < g.gap) {
-                                best = Some(PairGap {
-                                    bodies: (a, b),
-                                    spheres: (i, j),
-                                    gap,
-                                    shift,
-                                });
-                            }
+        for (a, b) in self.candidates(radii, within) {
+            let mut best: Option<PairGap> = None;
+            for shift in self.image_shifts(a, b) {
+                let d = self.centres[b] + shift - self.centres[a];
+                if d.norm() - radii[a] - radii[b] > within {
+                    continue;
+                }
+                for (i, pi) in self.spheres[a].iter().enumerate() {
+                    for (j, pj) in self.spheres[b].iter().enumerate() {
+                        let gap = (pj + shift - pi).norm() - 2.0;
+                        if best.is_none_or(|g| gap < g.gap) {
+                            best = Some(PairGap {
+                                bodies: (a, b),
+                                spheres: (i, j),
+                                gap,
+                                shift,
+                            });
                         }
                     }
                 }
-                out.extend(best);
             }
+            out.extend(best);
         }
         out
+    }
+
+    /// The body pairs `(a, b)`, `a < b`, ascending, that [`Self::pair_gaps`] tries.
+    fn candidates(&self, radii: &[f64], within: f64) -> Vec<(usize, usize)> {
+        let n = self.centres.len();
+        let reach = 2.0 * radii.iter().fold(0.0, |m: f64, &r| m.max(r)) + within;
+        if !reach.is_finite() {
+            return (0..n)
+                .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+                .collect();
+        }
+        match &self.cell {
+            None => point_pairs_within(&self.centres, reach, reach.max(1.0)),
+            Some(cell) => {
+                let mut pairs: Vec<(usize, usize)> = neighbour_lists(cell, &self.centres, reach)
+                    .into_iter()
+                    .enumerate()
+                    .flat_map(|(a, list)| {
+                        list.into_iter()
+                            .filter(move |&b| b > a)
+                            .map(move |b| (a, b))
+                    })
+                    .collect();
+                pairs.sort_unstable();
+                pairs
+            }
+        }
+    }
+
+    /// The closest body pair among those `keep` accepts, over every pair: the search
+    /// widens `within` (by 4 at a time, from the largest bounding radius) until the best
+    /// gap found is at most `within`, since a pair left out has a gap above it, or until
+    /// every pair was tried. `None` when `keep` accepts no pair.
+    pub fn closest_where(&self, radii: &[f64], keep: impl Fn(&PairGap) -> bool) -> Option<PairGap> {
+        let largest = radii.iter().fold(1.0, |m: f64, &r| m.max(r));
+        // Beyond this every pair is tried anyway: the centres' extent (in a cell, its
+        // diagonal) plus both bounding radii.
+        let extent = match &self.cell {
+            Some(cell) => cell.sides().norm(),
+            None => {
+                let (lo, hi) = self.centres.iter().fold(
+                    (
+                        Vector3::repeat(f64::INFINITY),
+                        Vector3::repeat(f64::NEG_INFINITY),
+                    ),
+                    |(lo, hi), c| (lo.inf(c), hi.sup(c)),
+                );
+                (hi - lo).norm()
+            }
+        };
+        let mut within = largest;
+        loop {
+            let all = !extent.is_finite() || within > extent + 2.0 * largest;
+            let best = self
+                .pair_gaps(radii, if all { f64::INFINITY } else { within })
+                .into_iter()
+                .filter(|g| keep(g))
+                .min_by(|x, y| x.gap.total_cmp(&y.gap));
+            if all || best.is_some_and(|g| g.gap <= within) {
+                return best;
+            }
+            within *= 4.0;
+        }
     }
 }
 
@@ -208,5 +274,87 @@ mod tests {
         assert_eq!(gaps.len(), 1);
         assert!((gaps[0].gap - want).abs() < 1e-14, "{:?}", gaps[0]);
         assert!(mid.pair_gaps(&[3.0, 3.0], -10.0).is_empty());
+    }
+
+    /// What `pair_gaps` must give, by brute force: every body pair, each of the 27 images
+    /// whose bounding spheres come within `within`, the closest spheres of those.
+    fn brute_force(s: &Snapshot, radii: &[f64], within: f64) -> Vec<PairGap> {
+        let n = s.centres.len();
+        let mut out = Vec::new();
+        for a in 0..n {
+            for b in a + 1..n {
+                let mut best: Option<PairGap> = None;
+                for shift in s.image_shifts(a, b) {
+                    let d = s.centres[b] + shift - s.centres[a];
+                    if d.norm() - radii[a] - radii[b] > within {
+                        continue;
+                    }
+                    for (i, pi) in s.spheres[a].iter().enumerate() {
+                        for (j, pj) in s.spheres[b].iter().enumerate() {
+                            let gap = (pj + shift - pi).norm() - 2.0;
+                            if best.is_none_or(|g| gap < g.gap) {
+                                best = Some(PairGap {
+                                    bodies: (a, b),
+                                    spheres: (i, j),
+                                    gap,
+                                    shift,
+                                });
+                            }
+                        }
+                    }
+                }
+                out.extend(best);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_cell_list_finds_every_pair_that_brute_force_finds() {
+        // 60 random trimers (bent, random orientations) spread over a region of side 40
+        // (free space) or in a cell of side 40 (their images across the boundary too):
+        // pair_gaps at several distances lists exactly the brute-force pairs within them,
+        // and the closest pair (all pairs, or only those touching body 0) is the
+        // brute-force one, bit for bit (the same arithmetic on the same spheres).
+        let mut rng = crate::random::Rng::new(11);
+        let offsets = [
+            Vector3::zeros(),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(2.0, 2.0, 0.0),
+        ];
+        let o: Vec<&[Vector3<f64>]> = vec![&offsets; 60];
+        let poses: Vec<Pose> = (0..60)
+            .map(|_| Pose {
+                x: Vector3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 40.0,
+                q: UnitQuaternion::from_scaled_axis(rng.unit_vector() * 3.0 * rng.uniform()),
+            })
+            .collect();
+        let radii = vec![4.0; 60];
+        for cell in [None, Some(PeriodicCell::cubic(40.0).unwrap())] {
+            let s = Snapshot::at(&o, &poses, cell);
+            let all = brute_force(&s, &radii, f64::INFINITY);
+            for within in [0.0, 0.5, 3.0, 12.0] {
+                let want = brute_force(&s, &radii, within);
+                assert!(
+                    !want.is_empty() && want.len() < all.len(),
+                    "{within}: a real test"
+                );
+                let got = s.pair_gaps(&radii, within);
+                let bodies = |v: &[PairGap]| v.iter().map(|g| g.bodies).collect::<Vec<_>>();
+                assert_eq!(
+                    bodies(&got),
+                    bodies(&want),
+                    "within {within}, cell {cell:?}"
+                );
+                for (g, w) in got.iter().zip(&want) {
+                    assert_eq!(g.gap, w.gap);
+                }
+            }
+            let min = |v: &[PairGap]| v.iter().copied().min_by(|x, y| x.gap.total_cmp(&y.gap));
+            assert_eq!(s.closest_where(&radii, |_| true), min(&all));
+            let of_zero: Vec<PairGap> = all.iter().filter(|g| g.bodies.0 == 0).copied().collect();
+            assert_eq!(s.closest_where(&radii, |g| g.bodies.0 == 0), min(&of_zero));
+            assert_eq!(s.closest_where(&radii, |_| false), None);
+        }
     }
 }

@@ -153,41 +153,7 @@ impl Configuration {
     /// Every pair `(i, j)`, `i < j`, with centre distance below `cutoff`, found with a cell
     /// grid (`O(N)` for bounded density).
     pub fn pairs_within(&self, cutoff: f64) -> Vec<(usize, usize)> {
-        let cell = cutoff.max(2.0);
-        let key = |p: &Vector3<f64>| -> [i64; 3] {
-            std::array::from_fn(|k| (p[k] / cell).floor() as i64)
-        };
-        let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
-        for (i, p) in self.positions.iter().enumerate() {
-            grid.entry(key(p)).or_default().push(i);
-        }
-        let mut pairs = Vec::new();
-        for (i, p) in self.positions.iter().enumerate() {
-            let c = key(p);
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        // Wrapping: far-out positions saturate their cell index at
-                        // i64::MAX, whose neighbour must not overflow (a panic once).
-                        let cell = [
-                            c[0].wrapping_add(dx),
-                            c[1].wrapping_add(dy),
-                            c[2].wrapping_add(dz),
-                        ];
-                        let Some(list) = grid.get(&cell) else {
-                            continue;
-                        };
-                        for &j in list {
-                            if j > i && (self.positions[j] - p).norm() < cutoff {
-                                pairs.push((i, j));
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        pairs.sort_unstable();
-        pairs
+        point_pairs_within(&self.positions, cutoff, cutoff.max(2.0))
     }
 
     /// Spheres of different bodies must not touch (gap `<= 0` is refused: the lubrication
@@ -206,6 +172,53 @@ impl Configuration {
         }
         Ok(())
     }
+}
+
+/// Every pair `(i, j)`, `i < j`, of `points` closer than `cutoff`, sorted: a hash grid of
+/// cubes of side `bin >= cutoff`, each point against the 27 cubes around its own, so the
+/// work is `O(N)` for points spread at a density of a few per cube.
+pub(crate) fn point_pairs_within(
+    points: &[Vector3<f64>],
+    cutoff: f64,
+    bin: f64,
+) -> Vec<(usize, usize)> {
+    debug_assert!(
+        bin >= cutoff && bin > 0.0,
+        "bin {bin} below the cutoff {cutoff}"
+    );
+    let key =
+        |p: &Vector3<f64>| -> [i64; 3] { std::array::from_fn(|k| (p[k] / bin).floor() as i64) };
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
+    for (i, p) in points.iter().enumerate() {
+        grid.entry(key(p)).or_default().push(i);
+    }
+    let mut pairs = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        let c = key(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    // Wrapping: far-out positions saturate their cell index at i64::MAX,
+                    // whose neighbour must not overflow (a panic once).
+                    let cell = [
+                        c[0].wrapping_add(dx),
+                        c[1].wrapping_add(dy),
+                        c[2].wrapping_add(dz),
+                    ];
+                    let Some(list) = grid.get(&cell) else {
+                        continue;
+                    };
+                    for &j in list {
+                        if j > i && (points[j] - p).norm() < cutoff {
+                            pairs.push((i, j));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs
 }
 
 #[cfg(test)]

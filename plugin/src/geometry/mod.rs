@@ -5,6 +5,7 @@ mod configuration;
 mod random_cluster;
 mod xyz;
 
+pub(crate) use configuration::point_pairs_within;
 pub use configuration::{Configuration, GeometryError, INTRA_BODY_OVERLAP_TOLERANCE};
 pub use random_cluster::random_cluster;
 pub use xyz::{parse_xyz, write_xyz, XyzError, XyzGeometry};

@@ -7,7 +7,10 @@
 //! then that body's reference and `e(Z_K, Z_K-1)` its estimated error. Because the orders
 //! converge geometrically (each step 0.07 to 0.5 of the one before, median 0.19, measured in
 //! `docs/derivations/multipole.md`), that difference bounds the error of `mp-lK` from above.
-//! The ladder of a body geometry is computed once and cached.
+//! Each rung's resistance of a body geometry is computed once, in the body's principal
+//! frame, and cached there, so the same body turned (a settling aggregate that rotates
+//! between a host's requests) costs no new solve; the estimates are taken in the frame of
+//! the request, as without the cache.
 //!
 //! One body in free space: its ladder rung is the answer, and its resistance has been
 //! computed already ([`choose_with_resistance`] hands it over).
@@ -19,9 +22,10 @@
 
 use super::boundary::Boundary;
 use super::model::Model;
+use super::principal_frame::PrincipalFrame;
 use super::system::{SdError, SdOptions, StokesianSystem};
 use crate::geometry::Configuration;
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, Matrix3, Vector3};
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -31,7 +35,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-2;
 /// The rungs of the multipole ladder, in order.
 const LADDER: [Model; 4] = [Model::MpL1, Model::MpL2, Model::MpL3, Model::MpL4];
 
-/// Ladders kept in the cache (body geometries); older entries are dropped beyond it.
+/// Body geometries kept in the cache; it is emptied when a new one would exceed this.
 const CACHE_ENTRIES: usize = 256;
 
 /// Largest Galerkin matrix the ladder climbs to (1 GiB: `mp-l3` to 160 spheres, `mp-l4`
@@ -157,7 +161,7 @@ pub fn choose_with_resistance(
     for model in [Model::SdFtsInter, Model::SdFts] {
         let mut worst = (0.0_f64, 0);
         for (b, (offsets, ladder)) in bodies.iter().zip(&ladders).enumerate() {
-            let error = diagonal_error(&alone(offsets, model)?.0, &ladder.resistance)
+            let error = diagonal_error(&resistance_of(offsets, model)?.0, &ladder.resistance)
                 + ladder.estimated_error;
             if error > worst.0 {
                 worst = (error, b);
@@ -216,28 +220,87 @@ fn alone(offsets: &[Vector3<f64>], model: Model) -> Result<(DMatrix<f64>, usize)
     Ok((system.body_resistance(), system.lubricated_pairs()))
 }
 
-type CacheKey = (Vec<[u64; 3]>, u64);
+/// What is known of one body geometry, in its principal frame where it has one
+/// ([`PrincipalFrame`]): the 6x6 resistances of the rungs computed so far, with their
+/// lubricated pairs.
+#[derive(Debug, Clone, Default)]
+struct KnownBody {
+    resistances: HashMap<Model, (DMatrix<f64>, usize)>,
+}
 
-static CACHE: Mutex<Option<HashMap<CacheKey, Ladder>>> = Mutex::new(None);
+/// The cache key of a body: its principal coordinates to 1e-9 a (the same body turned, or
+/// moved on by a host, is found again), or, for a body without a principal frame, its
+/// offsets bit for bit.
+type CacheKey = (bool, Vec<[i64; 3]>);
 
-/// The ladder of one body geometry for `tolerance` (cached).
+static CACHE: Mutex<Option<HashMap<CacheKey, KnownBody>>> = Mutex::new(None);
+
+/// `R_body` of the body with centroid offsets `offsets` for `model` and its lubricated
+/// pairs, from the cache where this geometry was seen in any orientation (the rotation
+/// `G R G^T`, `G = diag(Q, Q)`, of the resistance computed in the principal frame), else
+/// computed there and kept.
+fn resistance_of(offsets: &[Vector3<f64>], model: Model) -> Result<(DMatrix<f64>, usize), SdError> {
+    let (key, frame) = cache_key(offsets);
+    let (local, rotation) = match &frame {
+        Some(f) => (f.offsets.as_slice(), f.rotation),
+        None => (offsets, Matrix3::identity()),
+    };
+    let cached = CACHE.lock().ok().and_then(|cache| {
+        cache
+            .as_ref()
+            .and_then(|c| c.get(&key))
+            .and_then(|known| known.resistances.get(&model).cloned())
+    });
+    let (matrix, pairs) = match cached {
+        Some(hit) => hit,
+        None => {
+            let computed = alone(local, model)?;
+            if let Ok(mut cache) = CACHE.lock() {
+                let map = cache.get_or_insert_with(HashMap::new);
+                if map.len() >= CACHE_ENTRIES && !map.contains_key(&key) {
+                    map.clear();
+                }
+                map.entry(key)
+                    .or_default()
+                    .resistances
+                    .insert(model, computed.clone());
+            }
+            computed
+        }
+    };
+    let mut g = DMatrix::zeros(6, 6);
+    g.view_mut((0, 0), (3, 3)).copy_from(&rotation);
+    g.view_mut((3, 3), (3, 3)).copy_from(&rotation);
+    Ok((&g * matrix * g.transpose(), pairs))
+}
+
+/// The cache key of a body with centroid offsets `offsets`, and its principal frame.
+fn cache_key(offsets: &[Vector3<f64>]) -> (CacheKey, Option<PrincipalFrame>) {
+    let frame = PrincipalFrame::of(offsets);
+    let key: CacheKey = match &frame {
+        Some(f) => (
+            true,
+            f.offsets
+                .iter()
+                .map(|q| q.map(|c| (c * 1e9).round() as i64).into())
+                .collect(),
+        ),
+        None => (
+            false,
+            offsets
+                .iter()
+                .map(|p| p.map(|c| c.to_bits() as i64).into())
+                .collect(),
+        ),
+    };
+    (key, frame)
+}
+
+/// The ladder of one body geometry for `tolerance`: each rung's resistance from
+/// [`resistance_of`] (cached per geometry, whatever its orientation), the estimates
+/// `e(Z_K, Z_K-1)` taken in the frame of `offsets`.
 fn ladder(offsets: &[Vector3<f64>], tolerance: f64, body: usize) -> Result<Ladder, AutoError> {
-    let key: CacheKey = (
-        offsets
-            .iter()
-            .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-            .collect(),
-        tolerance.to_bits(),
-    );
-    if let Some(hit) = CACHE
-        .lock()
-        .ok()
-        .and_then(|cache| cache.as_ref().and_then(|c| c.get(&key).cloned()))
-    {
-        return Ok(hit);
-    }
-    let mut below = alone(offsets, LADDER[0])?.0;
-    let mut result = None;
+    let mut below = resistance_of(offsets, LADDER[0])?.0;
     let mut reached = (LADDER[0], f64::INFINITY);
     for &model in &LADDER[1..] {
         let order = model.multipole_order().expect("a multipole rung");
@@ -251,34 +314,91 @@ fn ladder(offsets: &[Vector3<f64>], tolerance: f64, body: usize) -> Result<Ladde
                 budget_gib: LADDER_BYTES >> 30,
             });
         }
-        let (resistance, lubricated_pairs) = alone(offsets, model)?;
+        let (resistance, lubricated_pairs) = resistance_of(offsets, model)?;
         let estimated_error = diagonal_error(&below, &resistance);
         if estimated_error <= tolerance {
-            result = Some(Ladder {
+            return Ok(Ladder {
                 model,
                 estimated_error,
                 resistance,
                 lubricated_pairs,
             });
-            break;
         }
         reached = (model, estimated_error);
-        if model == Model::MpL4 {
-            return Err(AutoError::Unreachable {
-                tolerance,
-                body,
-                best: estimated_error,
-            });
-        }
         below = resistance;
     }
-    let ladder = result.expect("the loop returns or breaks");
-    if let Ok(mut cache) = CACHE.lock() {
-        let map = cache.get_or_insert_with(HashMap::new);
-        if map.len() >= CACHE_ENTRIES {
-            map.clear();
-        }
-        map.insert(key, ladder.clone());
+    Err(AutoError::Unreachable {
+        tolerance,
+        body,
+        best: reached.1,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// An irregular five-sphere body (it has a principal frame), about its centroid.
+    fn body() -> Vec<Vector3<f64>> {
+        let raw = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(2.0, 2.0, 0.0),
+            Vector3::new(2.0, 2.0, 2.0),
+            Vector3::new(3.2, 3.6, 0.9),
+        ];
+        let centre = raw.iter().sum::<Vector3<f64>>() / raw.len() as f64;
+        raw.iter().map(|p| p - centre).collect()
     }
-    Ok(ladder)
+
+    #[test]
+    fn a_turned_body_is_found_again_and_its_resistance_turned_with_it() {
+        // The key of the body turned is the key of the body (its principal coordinates to
+        // 1e-9), so the turned body costs no solve; the cached resistance, turned, is the
+        // one computed in the turned frame directly to rounding: 1e-10 of the largest entry
+        // (measured 9e-12 for mp-l2, whose multipole rotations round more than the far
+        // field's tensors; a wrong rotation, G^T R G for G R G^T, gives O(1)).
+        let q = UnitQuaternion::from_euler_angles(0.7, -0.4, 2.2);
+        let turned: Vec<_> = body().iter().map(|p| q * p).collect();
+        assert!(
+            cache_key(&body()).1.is_some(),
+            "the body has a principal frame"
+        );
+        assert_eq!(cache_key(&turned).0, cache_key(&body()).0);
+        for model in [Model::SdFtsInter, Model::MpL2] {
+            let _ = resistance_of(&body(), model).unwrap();
+            let (cached, pairs) = resistance_of(&turned, model).unwrap();
+            let (direct, direct_pairs) = alone(&turned, model).unwrap();
+            let scale = direct.amax();
+            let difference = (&cached - &direct).amax() / scale;
+            assert!(difference < 1e-10, "{model}: {difference:e}");
+            assert_eq!(pairs, direct_pairs);
+        }
+    }
+
+    #[test]
+    fn auto_chooses_for_the_request_frame_as_without_the_cache() {
+        // The choice and its estimate for a turned body are those of the uncached ladder
+        // in the turned frame, to rounding: entries to 1e-10 of the largest (see above),
+        // so the estimate, a difference of diagonal entries, to 1e-9.
+        let q = UnitQuaternion::from_euler_angles(-1.3, 0.2, 0.5);
+        let turned: Vec<_> = body().iter().map(|p| q * p).collect();
+        let config = Configuration::single_body(turned.clone()).unwrap();
+        let (choice, resistance) = choose_with_resistance(&config, &Boundary::Free, 1e-3).unwrap();
+        let mut below = alone(&turned, LADDER[0]).unwrap().0;
+        for &model in &LADDER[1..] {
+            let here = alone(&turned, model).unwrap().0;
+            let estimate = diagonal_error(&below, &here);
+            if estimate <= 1e-3 {
+                assert_eq!(choice.model, model);
+                assert!((choice.estimated_error - estimate).abs() <= 1e-9);
+                let matrix = resistance.unwrap().matrix;
+                assert!((&matrix - &here).amax() < 1e-10 * here.amax());
+                return;
+            }
+            below = here;
+        }
+        panic!("no rung within 1e-3");
+    }
 }

@@ -15,6 +15,7 @@ mod iterative;
 mod iterative_tests;
 mod model;
 mod near_field;
+mod principal_frame;
 mod system;
 
 pub use auto::{

@@ -36,10 +36,11 @@ impl PrincipalFrame {
         order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
         let values = order.map(|k| eigen.eigenvalues[k]);
         let scale = values[2];
-        if !(scale > 0.0) || values[1] - values[0] <= DEGENERATE * scale {
-            return None;
-        }
-        if values[2] - values[1] <= DEGENERATE * scale {
+        let distinct = scale.is_finite()
+            && scale > 0.0
+            && values[1] - values[0] > DEGENERATE * scale
+            && values[2] - values[1] > DEGENERATE * scale;
+        if !distinct {
             return None;
         }
         let mut axes = order.map(|k| eigen.eigenvectors.column(k).into_owned());
@@ -47,10 +48,12 @@ impl PrincipalFrame {
         // other two (right-handed), and two must be fixed.
         let mut signed = [false; 3];
         for (axis, signed) in axes.iter_mut().zip(&mut signed) {
-            let (moment, size) = offsets.iter().map(|p| p.dot(axis)).fold(
-                (0.0, 0.0),
-                |(m, s), x: f64| (m + x * x * x, s + (x * x * x).abs()),
-            );
+            let (moment, size) = offsets
+                .iter()
+                .map(|p| p.dot(axis))
+                .fold((0.0, 0.0), |(m, s), x: f64| {
+                    (m + x * x * x, s + (x * x * x).abs())
+                });
             if moment.abs() > DEGENERATE * size {
                 *signed = true;
                 if moment < 0.0 {
@@ -104,7 +107,10 @@ mod tests {
                 assert!((other.rotation * q_i - p).norm() < 1e-12);
             }
         }
-        assert!((frame.rotation.determinant() - 1.0).abs() < 1e-12, "a proper rotation");
+        assert!(
+            (frame.rotation.determinant() - 1.0).abs() < 1e-12,
+            "a proper rotation"
+        );
     }
 
     #[test]
@@ -113,7 +119,10 @@ mod tests {
         // moment, so the principal coordinates differ (a chiral body and its mirror image
         // are not one body turned).
         let frame = PrincipalFrame::of(&body()).unwrap();
-        let mirrored: Vec<_> = body().iter().map(|p| Vector3::new(p.x, p.y, -p.z)).collect();
+        let mirrored: Vec<_> = body()
+            .iter()
+            .map(|p| Vector3::new(p.x, p.y, -p.z))
+            .collect();
         let other = PrincipalFrame::of(&mirrored).unwrap();
         let largest = frame
             .offsets
@@ -128,7 +137,8 @@ mod tests {
     fn a_planar_body_turned_has_the_same_principal_coordinates() {
         // An irregular planar tetramer: its normal's third moment is zero; the in-plane
         // axes fix the frame.
-        let raw = [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (3.9, 2.6)].map(|(x, y)| Vector3::new(x, y, 0.0));
+        let raw =
+            [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (3.9, 2.6)].map(|(x, y)| Vector3::new(x, y, 0.0));
         let centre = raw.iter().sum::<Vector3<f64>>() / 4.0;
         let flat = raw.map(|p| p - centre);
         let frame = PrincipalFrame::of(&flat).unwrap();

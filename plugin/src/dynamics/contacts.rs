@@ -143,31 +143,41 @@ impl Snapshot {
     /// image), a superset of those whose bounding spheres come within `within`, so the work
     /// grows as the number of bodies, not its square; `within = inf` tries every pair.
     pub fn pair_gaps(&self, radii: &[f64], within: f64) -> Vec<PairGap> {
-        let mut out = Vec::new();
-        for (a, b) in self.candidates(radii, within) {
-            let mut best: Option<PairGap> = None;
-            for shift in self.image_shifts(a, b) {
-                let d = self.centres[b] + shift - self.centres[a];
-                if d.norm() - radii[a] - radii[b] > within {
-                    continue;
-                }
-                for (i, pi) in self.spheres[a].iter().enumerate() {
-                    for (j, pj) in self.spheres[b].iter().enumerate() {
-                        let gap = (pj + shift - pi).norm() - 2.0;
-                        if best.is_none_or(|g| gap < g.gap) {
-                            best = Some(PairGap {
-                                bodies: (a, b),
-                                spheres: (i, j),
-                                gap,
-                                shift,
-                            });
-                        }
+        self.candidates(radii, within)
+            .into_iter()
+            .filter_map(|(a, b)| self.closest_spheres((a, b), radii, within))
+            .collect()
+    }
+
+    /// The closest spheres of bodies `a < b` over the images whose bounding spheres come
+    /// within `within` (`None` if none does).
+    fn closest_spheres(
+        &self,
+        (a, b): (usize, usize),
+        radii: &[f64],
+        within: f64,
+    ) -> Option<PairGap> {
+        let mut best: Option<PairGap> = None;
+        for shift in self.image_shifts(a, b) {
+            let d = self.centres[b] + shift - self.centres[a];
+            if d.norm() - radii[a] - radii[b] > within {
+                continue;
+            }
+            for (i, pi) in self.spheres[a].iter().enumerate() {
+                for (j, pj) in self.spheres[b].iter().enumerate() {
+                    let gap = (pj + shift - pi).norm() - 2.0;
+                    if best.is_none_or(|g| gap < g.gap) {
+                        best = Some(PairGap {
+                            bodies: (a, b),
+                            spheres: (i, j),
+                            gap,
+                            shift,
+                        });
                     }
                 }
             }
-            out.extend(best);
         }
-        out
+        best
     }
 
     /// The body pairs `(a, b)`, `a < b`, ascending, that [`Self::pair_gaps`] tries.
@@ -276,46 +286,23 @@ mod tests {
         assert!(mid.pair_gaps(&[3.0, 3.0], -10.0).is_empty());
     }
 
-    /// What `pair_gaps` must give, by brute force: every body pair, each of the 27 images
-    /// whose bounding spheres come within `within`, the closest spheres of those.
+    /// What `pair_gaps` must give: every body pair tried (no cell list), the images
+    /// within `within` of each.
     fn brute_force(s: &Snapshot, radii: &[f64], within: f64) -> Vec<PairGap> {
         let n = s.centres.len();
-        let mut out = Vec::new();
-        for a in 0..n {
-            for b in a + 1..n {
-                let mut best: Option<PairGap> = None;
-                for shift in s.image_shifts(a, b) {
-                    let d = s.centres[b] + shift - s.centres[a];
-                    if d.norm() - radii[a] - radii[b] > within {
-                        continue;
-                    }
-                    for (i, pi) in s.spheres[a].iter().enumerate() {
-                        for (j, pj) in s.spheres[b].iter().enumerate() {
-                            let gap = (pj + shift - pi).norm() - 2.0;
-                            if best.is_none_or(|g| gap < g.gap) {
-                                best = Some(PairGap {
-                                    bodies: (a, b),
-                                    spheres: (i, j),
-                                    gap,
-                                    shift,
-                                });
-                            }
-                        }
-                    }
-                }
-                out.extend(best);
-            }
-        }
-        out
+        (0..n)
+            .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+            .filter_map(|pair| s.closest_spheres(pair, radii, within))
+            .collect()
     }
 
     #[test]
     fn the_cell_list_finds_every_pair_that_brute_force_finds() {
         // 60 random trimers (bent, random orientations) spread over a region of side 40
         // (free space) or in a cell of side 40 (their images across the boundary too):
-        // pair_gaps at several distances lists exactly the brute-force pairs within them,
-        // and the closest pair (all pairs, or only those touching body 0) is the
-        // brute-force one, bit for bit (the same arithmetic on the same spheres).
+        // pair_gaps at several distances lists exactly the pairs that trying every body
+        // pair gives, and the closest pair (all pairs, or only those touching body 0) is
+        // theirs, bit for bit (the same arithmetic on the same spheres).
         let mut rng = crate::random::Rng::new(11);
         let offsets = [
             Vector3::zeros(),

@@ -339,18 +339,7 @@ mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
 
-    /// An irregular five-sphere body (it has a principal frame), about its centroid.
-    fn body() -> Vec<Vector3<f64>> {
-        let raw = [
-            Vector3::new(0.0, 0.0, 0.0),
-            Vector3::new(2.0, 0.0, 0.0),
-            Vector3::new(2.0, 2.0, 0.0),
-            Vector3::new(2.0, 2.0, 2.0),
-            Vector3::new(3.2, 3.6, 0.9),
-        ];
-        let centre = raw.iter().sum::<Vector3<f64>>() / raw.len() as f64;
-        raw.iter().map(|p| p - centre).collect()
-    }
+    use super::super::principal_frame::irregular_body as body;
 
     #[test]
     fn a_turned_body_is_found_again_and_its_resistance_turned_with_it() {

@@ -73,22 +73,27 @@ impl PrincipalFrame {
     }
 }
 
+/// An irregular five-sphere body (it has a principal frame), about its centroid.
+#[cfg(test)]
+pub(crate) fn irregular_body() -> Vec<Vector3<f64>> {
+    let raw = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(2.0, 0.0, 0.0),
+        Vector3::new(2.0, 2.0, 0.0),
+        Vector3::new(2.0, 2.0, 2.0),
+        Vector3::new(3.7, 3.1, 1.2),
+    ];
+    let centre = raw.iter().sum::<Vector3<f64>>() / raw.len() as f64;
+    raw.iter().map(|p| p - centre).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::UnitQuaternion;
 
-    /// An irregular five-sphere body about its centroid.
     fn body() -> Vec<Vector3<f64>> {
-        let raw = [
-            Vector3::new(0.0, 0.0, 0.0),
-            Vector3::new(2.0, 0.0, 0.0),
-            Vector3::new(2.0, 2.0, 0.0),
-            Vector3::new(2.0, 2.0, 2.0),
-            Vector3::new(3.7, 3.1, 1.2),
-        ];
-        let centre = raw.iter().sum::<Vector3<f64>>() / raw.len() as f64;
-        raw.iter().map(|p| p - centre).collect()
+        irregular_body()
     }
 
     #[test]

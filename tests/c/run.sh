@@ -15,6 +15,14 @@ cc="${CC:-cc}"
 name="c-$$"
 work="$(mktemp -d)"
 
+# shellcheck source=../service.sh
+. "$root/tests/service.sh"
+finish() {
+    stop_service
+    rm -rf "$work"
+}
+trap finish EXIT
+
 if [ ! -x "$bin" ]; then
     echo "run.sh: no service binary at $bin (cargo build -p host-example, or set EASD_BIN)" >&2
     exit 2
@@ -22,24 +30,12 @@ fi
 (cd "$root" && cargo build -q -p easd-c) || exit 1
 library="$root/target/debug/libeasd_c.a"
 
-sed -n '/<!-- minimal-c-host -->/,/^```$/p' "$root/docs/protocol.md" | sed '1,2d;$d' >"$work/host.c"
+doc_block minimal-c-host >"$work/host.c"
 # The system libraries of Rust's standard library on Linux (see docs/easd_client.h).
 "$cc" -std=c11 -Wall -Wextra -Werror -I"$root/docs" "$work/host.c" "$library" \
     -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc -o "$work/host" || exit 1
 
-service_pid=""
-stop_service() {
-    if [ -n "$service_pid" ]; then
-        kill -TERM "$service_pid" 2>/dev/null
-        wait "$service_pid" 2>/dev/null
-        service_pid=""
-    fi
-    rm -rf "$work"
-}
-trap stop_service EXIT
-
-"$bin" serve --service "$name" &
-service_pid=$!
+start_service "$bin" "$name"
 timeout "${EASD_HOST_TIMEOUT:-120}" "$work/host" "$name"
 status=$?
 [ "$status" -eq 124 ] && echo "run.sh: the C host did not finish within ${EASD_HOST_TIMEOUT:-120} s" >&2

@@ -20,38 +20,17 @@ if [ ! -x "$bin" ]; then
     exit 2
 fi
 
-service_pid=""
-host_pid=""
-stop_service() {
-    if [ -n "$host_pid" ]; then
-        kill -TERM "$host_pid" 2>/dev/null
-        wait "$host_pid" 2>/dev/null
-        host_pid=""
-    fi
-    [ -n "$service_pid" ] || return 0
-    kill -TERM "$service_pid" 2>/dev/null
-    # SIGTERM ends the service's WaitSet; give it 5 s, then SIGKILL.
-    for _ in $(seq 50); do
-        kill -0 "$service_pid" 2>/dev/null || break
-        sleep 0.1
-    done
-    if kill -0 "$service_pid" 2>/dev/null; then
-        echo "run.sh: the service ignored SIGTERM for 5 s; killing it" >&2
-        kill -KILL "$service_pid" 2>/dev/null
-    fi
-    wait "$service_pid" 2>/dev/null
-    service_pid=""
-}
+# shellcheck source=../service.sh
+. "$root/tests/service.sh"
 trap stop_service EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
 
-"$bin" serve --service "$name" &
-service_pid=$!
+start_service "$bin" "$name"
 
 # The minimal host of docs/protocol.md ("Writing a host"), exactly as printed there.
 minimal="$(mktemp)"
-sed -n '/<!-- minimal-host -->/,/^```$/p' "$root/docs/protocol.md" | sed '1,2d;$d' >"$minimal"
+doc_block minimal-host >"$minimal"
 
 status=0
 for host in "$here/host.py" "$minimal"; do

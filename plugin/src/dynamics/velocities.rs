@@ -234,13 +234,11 @@ fn full_twists_from(
 
 /// The whole scene's body mobility `R_body^-1`, applied to loads `[F, T]` per body.
 enum SceneMobility {
-    /// The Cholesky factor of the dense body resistance.
-    Dense(nalgebra::Cholesky<f64, nalgebra::Dyn>),
-    /// Some bodies held at rest: the Cholesky factor of the free bodies' block `R_ff` of
-    /// the body resistance and their unknowns (`6 B_free` indices into `6 B`). With the held
-    /// bodies' twists zero, `R_ff xi_f = [F, T]_f` (the held bodies' loads are whatever
-    /// holds them), and `xi` is zero on the held bodies.
-    Held {
+    /// The Cholesky factor of the free bodies' block `R_ff` of the dense body resistance,
+    /// and their unknowns (indices into the `6 B` of `[V, W]` per body; all of them when no
+    /// body is held). A held body's twist is zero, so `R_ff xi_f = [F, T]_f` (its own load
+    /// is whatever holds it) and `xi` is zero on it.
+    Dense {
         cholesky: nalgebra::Cholesky<f64, nalgebra::Dyn>,
         free: Vec<usize>,
         dof: usize,
@@ -254,33 +252,13 @@ enum SceneMobility {
 
 impl SceneMobility {
     /// The mobility of `config`, matrix-free in a periodic cell (F/T models) from
-    /// `iterative_from` spheres; `free[b]` is false for a body held at rest.
+    /// `iterative_from` spheres; `free[b]` is false for a body held at rest (free space
+    /// only, [`prepare`]).
     fn new(
         config: &Configuration,
         sd: &SdOptions,
         iterative_from: usize,
         free: &[bool],
-    ) -> Result<Self, DynamicsError> {
-        if free.iter().all(|&f| f) {
-            return Self::all_free(config, sd, iterative_from);
-        }
-        let resistance = StokesianSystem::new(config, sd)?.body_resistance();
-        let free: Vec<usize> = (0..6 * free.len()).filter(|k| free[k / 6]).collect();
-        let block = resistance.select_rows(&free).select_columns(&free);
-        let cholesky = block
-            .cholesky()
-            .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
-        Ok(Self::Held {
-            cholesky,
-            free,
-            dof: resistance.nrows(),
-        })
-    }
-
-    fn all_free(
-        config: &Configuration,
-        sd: &SdOptions,
-        iterative_from: usize,
     ) -> Result<Self, DynamicsError> {
         if let (Boundary::Periodic { cell, tolerance }, Truncation::Ft, true) = (
             sd.boundary,
@@ -292,10 +270,20 @@ impl SceneMobility {
             return Ok(Self::Iterative(Box::new(solve)));
         }
         let resistance = StokesianSystem::new(config, sd)?.body_resistance();
-        let cholesky = resistance
+        let dof = resistance.nrows();
+        let free: Vec<usize> = (0..dof).filter(|k| free[k / 6]).collect();
+        let block = match free.len() == dof {
+            true => resistance,
+            false => resistance.select_rows(&free).select_columns(&free),
+        };
+        let cholesky = block
             .cholesky()
             .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
-        Ok(Self::Dense(cholesky))
+        Ok(Self::Dense {
+            cholesky,
+            free,
+            dof,
+        })
     }
 
     /// `R_body^-1 load`, a matrix-free solve started from `warm` (which then holds its
@@ -319,8 +307,7 @@ impl SceneMobility {
     /// `R_body^-1 load`.
     fn solve(&self, load: &DVector<f64>) -> Result<DVector<f64>, DynamicsError> {
         match self {
-            Self::Dense(cholesky) => Ok(cholesky.solve(load)),
-            Self::Held {
+            Self::Dense {
                 cholesky,
                 free,
                 dof,

@@ -5,7 +5,9 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
 use faer::linalg::cholesky::llt::solve::solve_in_place_with_conj;
-use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::{get_global_parallelism, Conj, Mat, MatMut, Par};
 use nalgebra::SMatrix;
 
@@ -41,6 +43,15 @@ impl DenseCholesky {
         solve_lower_triangular_in_place(self.lower.as_ref(), rhs, parallelism(self.lower.nrows()));
     }
 
+    /// Overwrites `rhs` (columns) with `L^-T rhs`, the other half of `A^-1`.
+    pub fn solve_lower_transpose_in_place(&self, rhs: MatMut<'_, f64>) {
+        solve_upper_triangular_in_place(
+            self.lower.transpose(),
+            rhs,
+            parallelism(self.lower.nrows()),
+        );
+    }
+
     /// Overwrites `rhs` (columns) with `A^-1 rhs`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
         let mut buffer = MemBuffer::new(faer::dyn_stack::StackReq::EMPTY);
@@ -64,6 +75,29 @@ fn parallelism(n: usize) -> Par {
         Par::Seq
     } else {
         get_global_parallelism()
+    }
+}
+
+/// `y = A x` for a symmetric `A` of which only the lower triangle (diagonal included) is
+/// read, one pass over it: column `j` gives `y_j += A_jj x_j + sum_{i>j} A_ij x_i` and
+/// `y_i += A_ij x_j` for `i > j`.
+pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
+    let n = lower.nrows();
+    assert!(
+        x.len() == n && y.len() == n,
+        "symmetric product: wrong length"
+    );
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..n {
+        let column = &lower.col_as_slice(j)[j..];
+        let (xj, below) = (x[j], &x[j + 1..]);
+        let (yj, y_below) = y[j..].split_first_mut().expect("j < n");
+        let mut dot = column[0] * xj;
+        for ((a, xi), yi) in column[1..].iter().zip(below).zip(y_below) {
+            dot += a * xi;
+            *yi += a * xj;
+        }
+        *yj += dot;
     }
 }
 
@@ -117,6 +151,20 @@ mod tests {
         let inv = spd_inverse(&a).unwrap();
         let residual = (a * inv - SMatrix::<f64, 7, 7>::identity()).norm();
         assert!(residual < 1e-12, "||A A^-1 - I|| = {residual}");
+    }
+
+    #[test]
+    fn symmetric_product_from_the_lower_triangle_is_the_full_product() {
+        let n = 9;
+        let full = Mat::<f64>::from_fn(n, n, |i, j| ((i.min(j) * 5 + i.max(j)) as f64).cos());
+        let lower = Mat::<f64>::from_fn(n, n, |i, j| if i >= j { full[(i, j)] } else { 7.0 });
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+        let mut y = vec![1.0; n];
+        symmetric_lower_times(&lower, &x, &mut y);
+        for (i, yi) in y.iter().enumerate() {
+            let exact: f64 = (0..n).map(|j| full[(i, j)] * x[j]).sum();
+            assert!((yi - exact).abs() < 1e-13, "row {i}: {yi} vs {exact}");
+        }
     }
 
     #[test]

@@ -630,6 +630,7 @@ impl Encounter {
             "rejected_steps": report.rejected_steps,
             "evaluations": report.evaluations,
             "linear_iterations": report.linear_iterations,
+            "factorisations": report.factorisations,
             "min_gap": report.min_gap,
             "inclination_deg": inclination,
             "wall_s": self.wall_s,

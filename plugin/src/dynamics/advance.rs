@@ -214,6 +214,7 @@ impl Run<'_> {
     fn finish(&mut self, scene: &Scene, start: f64) -> AdvanceReport {
         self.report.t_reached = scene.time - start;
         self.report.linear_iterations = self.warm.iterations;
+        self.report.factorisations = self.warm.factorisations;
         std::mem::take(&mut self.report)
     }
 

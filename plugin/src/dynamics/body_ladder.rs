@@ -31,7 +31,7 @@
 use super::lie::{Pose, Twist};
 use super::report::DynamicsError;
 use super::scene::{Body, Scene};
-use super::velocities::full_twists;
+use super::velocities::{full_twists, WarmStart};
 use crate::geometry::Configuration;
 use crate::mobility::{write_pair_fts_sized, BlockFts};
 use crate::stokesian::{GroupResponse, SdOptions};
@@ -202,6 +202,7 @@ pub(crate) fn ladder_twists(
     cache: &LadderCache,
     poses: &[Pose],
     sd: &SdOptions,
+    warm: &mut WarmStart,
 ) -> Result<Vec<Twist>, DynamicsError> {
     let centres: Vec<Vector3<f64>> = cache
         .bodies
@@ -216,7 +217,7 @@ pub(crate) fn ladder_twists(
         // Every body in one near group: the ladder is the whole scene's dense solve, whose
         // body resistance alone answers the loads (no flow to pass on, no strain columns).
         // A laddered scene has no bounced pairs, so there is no contact zone (0).
-        return full_twists(scene, poses, sd, 0.0);
+        return full_twists(scene, poses, sd, 0.0, warm);
     }
     let responses = groups
         .iter()
@@ -355,7 +356,7 @@ type FlowPerStrain = SMatrix<f64, FTS_DOF, 5>;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::velocities::{full_twists, poses};
+    use crate::dynamics::velocities::{full_twists, poses, WarmStart};
     use crate::geometry::random_cluster;
     use crate::stokesian::Model;
 
@@ -386,7 +387,7 @@ mod tests {
 
     fn ladder(scene: &mut Scene, sd: &SdOptions, near_gap: f64) -> Vec<Twist> {
         let cache = LadderCache::refreshed(None, scene, sd, near_gap).unwrap();
-        ladder_twists(scene, &cache, &poses(scene), sd).unwrap()
+        ladder_twists(scene, &cache, &poses(scene), sd, &mut WarmStart::default()).unwrap()
     }
 
     /// Largest velocity difference over the bodies, relative to the largest speed.
@@ -444,7 +445,14 @@ mod tests {
         // And the ladder's answer for the scene is that dense solve.
         let mut laddered = scene_of(&[5, 3, 4], &centres);
         let twists = ladder(&mut laddered, &sd, 1e6);
-        let full = full_twists(&laddered, &poses(&laddered), &sd, 0.0).unwrap();
+        let full = full_twists(
+            &laddered,
+            &poses(&laddered),
+            &sd,
+            0.0,
+            &mut WarmStart::default(),
+        )
+        .unwrap();
         assert!(difference(&full, &twists) < 5e-11);
     }
 
@@ -464,7 +472,8 @@ mod tests {
             model: Model::RpyFts,
             ..SdOptions::default()
         };
-        let dense = full_twists(&scene, &poses(&scene), &sd, 0.0).unwrap();
+        let dense =
+            full_twists(&scene, &poses(&scene), &sd, 0.0, &mut WarmStart::default()).unwrap();
         let laddered = ladder(&mut scene, &sd, 1e-6);
         assert!(
             difference(&dense, &laddered) < 1e-11,
@@ -563,7 +572,8 @@ mod tests {
         crate::dynamics::advance_observed(&mut scene, 7.5, &options, |state, twists| {
             step += 1;
             if step % 10 == 0 {
-                let dense = full_twists(state, &poses(state), &sd, 0.0).unwrap();
+                let dense =
+                    full_twists(state, &poses(state), &sd, 0.0, &mut WarmStart::default()).unwrap();
                 worst = worst.max(difference(&dense, twists));
             }
             std::ops::ControlFlow::Continue(())

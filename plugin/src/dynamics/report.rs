@@ -46,10 +46,16 @@ pub struct AdvanceReport {
     pub rejected_steps: usize,
     /// Velocity evaluations (each one a mobility problem, or a rung-1 product).
     pub evaluations: usize,
-    /// GMRES iterations of the matrix-free solves (periodic scenes from
-    /// [`ITERATIVE_FROM_SPHERES`](crate::stokesian::ITERATIVE_FROM_SPHERES) spheres); 0
-    /// when every solve was direct.
+    /// GMRES iterations of the iterative solves: the matrix-free ones of periodic scenes
+    /// from [`ITERATIVE_FROM_SPHERES`](crate::stokesian::ITERATIVE_FROM_SPHERES) spheres,
+    /// and the dense free-space ones preconditioned by an earlier factorisation
+    /// ([`SequenceMobility`](crate::stokesian::SequenceMobility), from
+    /// [`REUSE_FROM_SPHERES`](crate::stokesian::REUSE_FROM_SPHERES) spheres); 0 when every
+    /// solve was direct.
     pub linear_iterations: usize,
+    /// Dense far-field factorisations of the whole scene (`O(N^3)` each; rung-1 products
+    /// and the body-level ladder's separate near groups not counted).
+    pub factorisations: usize,
     /// Contacts, in time order.
     pub events: Vec<ContactEvent>,
     /// Merges performed.

@@ -20,8 +20,8 @@ use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
 use crate::stokesian::{
-    Boundary, IterativeSd, IterativeSdOptions, SdError, SdOptions, StokesianSystem,
-    ITERATIVE_FROM_SPHERES,
+    Boundary, FactoredReference, IterativeSd, IterativeSdOptions, SdError, SdOptions,
+    SequenceMobility, StokesianSystem, ITERATIVE_FROM_SPHERES, REUSE_FROM_SPHERES,
 };
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -107,15 +107,19 @@ pub(crate) fn poses(scene: &Scene) -> Vec<Pose> {
         .collect()
 }
 
-/// What one run of evaluations carries from one matrix-free solve to the next: the last
-/// solution of the coupled system, the next solve's starting point (RK stages and steps
-/// move the spheres little, so GMRES starts near its answer and stops on the same residual
-/// test), and the GMRES iterations spent.
-#[derive(Debug, Clone, Default)]
+/// What one run of evaluations carries from one solve to the next (RK stages and steps
+/// move the spheres little): for the matrix-free periodic solve the last solution of the
+/// coupled system, the next solve's starting point (GMRES stops on the same residual
+/// test); for the dense free-space solve the last far-field factorisation, the next
+/// configuration's preconditioner ([`SequenceMobility`]); and the work spent.
+#[derive(Default)]
 pub(crate) struct WarmStart {
     last: Option<Vec<f64>>,
-    /// GMRES iterations of every matrix-free solve so far.
+    reference: Option<FactoredReference>,
+    /// GMRES iterations of every iterative solve so far.
     pub(crate) iterations: usize,
+    /// Dense far-field factorisations so far.
+    pub(crate) factorisations: usize,
 }
 
 /// Velocities of the scene's bodies if they stood at `poses` (the scene's geometry and
@@ -133,7 +137,7 @@ pub(crate) fn twists_at(
 ) -> Result<Vec<Twist>, DynamicsError> {
     let f = scene.force_per_sphere;
     let twists = match (&scene.rung1, scene.bodies.as_slice()) {
-        _ if !scene.held.is_empty() => full_twists(scene, poses, sd, contact_distance)?,
+        _ if !scene.held.is_empty() => full_twists(scene, poses, sd, contact_distance, warm)?,
         (Some(cache), [body]) => {
             let pose = poses[0];
             let force = f * body.offsets.len() as f64;
@@ -146,7 +150,9 @@ pub(crate) fn twists_at(
             }]
         }
         _ => match &scene.ladder {
-            Some(cache) if scene.non_sticking.is_empty() => ladder_twists(scene, cache, poses, sd)?,
+            Some(cache) if scene.non_sticking.is_empty() => {
+                ladder_twists(scene, cache, poses, sd, warm)?
+            }
             _ => full_twists_from(
                 scene,
                 poses,
@@ -164,12 +170,14 @@ pub(crate) fn twists_at(
 }
 
 /// Body velocities by the whole scene's mobility problem `R_body xi = [F, T]`, with the
-/// normal contact forces of bounced pairs (see [`constraint_correction`]).
+/// normal contact forces of bounced pairs (see [`constraint_correction`]), reusing what
+/// `warm` carries (a fresh one: the direct solve).
 pub(super) fn full_twists(
     scene: &Scene,
     poses: &[Pose],
     sd: &SdOptions,
     contact_distance: f64,
+    warm: &mut WarmStart,
 ) -> Result<Vec<Twist>, DynamicsError> {
     full_twists_from(
         scene,
@@ -177,7 +185,7 @@ pub(super) fn full_twists(
         sd,
         contact_distance,
         ITERATIVE_FROM_SPHERES,
-        &mut WarmStart::default(),
+        warm,
     )
 }
 
@@ -210,12 +218,13 @@ fn full_twists_from(
         .iter()
         .map(|b| !scene.held.contains(&b.label))
         .collect();
-    let mobility = SceneMobility::new(&config, sd, iterative_from, &free)?;
+    let mut mobility = SceneMobility::new(&config, sd, iterative_from, &free, warm)?;
     let mut xi = mobility.solve_warm(&DVector::from_vec(external), warm)?;
     let rows = contact_rows(scene, &config, &centroids, contact_distance, sd);
     if !rows.is_empty() {
-        xi += constraint_correction(&mobility, &xi, &rows)?;
+        xi += constraint_correction(&mut mobility, &xi, &rows)?;
     }
+    mobility.hand_back(warm);
     Ok(xi
         .as_slice()
         .chunks_exact(6)
@@ -235,14 +244,21 @@ fn full_twists_from(
 /// The whole scene's body mobility `R_body^-1`, applied to loads `[F, T]` per body.
 enum SceneMobility {
     /// The Cholesky factor of the free bodies' block `R_ff` of the dense body resistance,
-    /// and their unknowns (indices into the `6 B` of `[V, W]` per body; all of them when no
-    /// body is held). A held body's twist is zero, so `R_ff xi_f = [F, T]_f` (its own load
-    /// is whatever holds it) and `xi` is zero on it.
-    Dense {
+    /// and their unknowns (indices into the `6 B` of `[V, W]` per body). A held body's
+    /// twist is zero, so `R_ff xi_f = [F, T]_f` (its own load is whatever holds it) and
+    /// `xi` is zero on it.
+    Held {
         cholesky: nalgebra::Cholesky<f64, nalgebra::Dyn>,
         free: Vec<usize>,
         dof: usize,
     },
+    /// Every body free, from [`REUSE_FROM_SPHERES`] spheres in free space with an
+    /// `rpy`/`sd` model: the dense solve preconditioned by the far-field factorisation of
+    /// an earlier nearby configuration, or factored afresh when none serves.
+    Reused(Box<SequenceMobility>),
+    /// Every body free otherwise (a small scene, the multipole rung, a small periodic
+    /// scene): the Cholesky factor of the dense body resistance.
+    Dense(nalgebra::Cholesky<f64, nalgebra::Dyn>),
     /// A periodic scene of [`ITERATIVE_FROM_SPHERES`] spheres or more with an F/T model:
     /// the matrix-free solve (PME far field, sparse lubrication, GMRES to
     /// [`crate::stokesian::GMRES_TOLERANCE`]), which needs memory and time per product linear in `N` (times
@@ -253,12 +269,14 @@ enum SceneMobility {
 impl SceneMobility {
     /// The mobility of `config`, matrix-free in a periodic cell (F/T models) from
     /// `iterative_from` spheres; `free[b]` is false for a body held at rest (free space
-    /// only, [`prepare`]).
+    /// only, [`prepare`]). A dense solve takes `warm`'s factorisation as its reference
+    /// where it serves ([`Self::hand_back`] returns it).
     fn new(
         config: &Configuration,
         sd: &SdOptions,
         iterative_from: usize,
         free: &[bool],
+        warm: &mut WarmStart,
     ) -> Result<Self, DynamicsError> {
         if let (Boundary::Periodic { cell, tolerance }, Truncation::Ft, true) = (
             sd.boundary,
@@ -269,18 +287,24 @@ impl SceneMobility {
             let solve = IterativeSd::new(config, cell, &options)?;
             return Ok(Self::Iterative(Box::new(solve)));
         }
+        let all_free = free.iter().all(|&f| f);
+        if all_free && config.len() >= REUSE_FROM_SPHERES {
+            if let Some(sequence) = SequenceMobility::new(config, sd, warm.reference.take())? {
+                return Ok(Self::Reused(Box::new(sequence)));
+            }
+        }
+        warm.factorisations += 1;
         let resistance = StokesianSystem::new(config, sd)?.body_resistance();
+        let not_spd = || SdError::BodyResistanceNotPositiveDefinite;
+        if all_free {
+            let cholesky = resistance.cholesky().ok_or_else(not_spd)?;
+            return Ok(Self::Dense(cholesky));
+        }
         let dof = resistance.nrows();
         let free: Vec<usize> = (0..dof).filter(|k| free[k / 6]).collect();
-        let block = match free.len() == dof {
-            true => resistance,
-            false => resistance.select_rows(&free).select_columns(&free),
-        };
-        let cholesky = block
-            .cholesky()
-            .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
-        Ok(Self::Dense {
-            cholesky,
+        let block = resistance.select_rows(&free).select_columns(&free);
+        Ok(Self::Held {
+            cholesky: block.cholesky().ok_or_else(not_spd)?,
             free,
             dof,
         })
@@ -289,7 +313,7 @@ impl SceneMobility {
     /// `R_body^-1 load`, a matrix-free solve started from `warm` (which then holds its
     /// solution and counts its iterations).
     fn solve_warm(
-        &self,
+        &mut self,
         load: &DVector<f64>,
         warm: &mut WarmStart,
     ) -> Result<DVector<f64>, DynamicsError> {
@@ -305,24 +329,36 @@ impl SceneMobility {
     }
 
     /// `R_body^-1 load`.
-    fn solve(&self, load: &DVector<f64>) -> Result<DVector<f64>, DynamicsError> {
+    fn solve(&mut self, load: &DVector<f64>) -> Result<DVector<f64>, DynamicsError> {
         match self {
-            Self::Dense {
+            Self::Held {
                 cholesky,
                 free,
                 dof,
             } => {
-                let xi = cholesky.solve(&load.select_rows(free));
+                let xi = cholesky.solve(&load.select_rows(free.iter()));
                 let mut out = DVector::zeros(*dof);
                 for (&k, v) in free.iter().zip(xi.iter()) {
                     out[k] = *v;
                 }
                 Ok(out)
             }
+            Self::Reused(sequence) => Ok(DVector::from_vec(sequence.solve(load.as_slice())?)),
+            Self::Dense(cholesky) => Ok(cholesky.solve(load)),
             Self::Iterative(solve) => {
                 let (xi, _) = solve.body_velocities(load.as_slice())?;
                 Ok(DVector::from_vec(xi))
             }
+        }
+    }
+
+    /// Returns a reusable factorisation to `warm` for the next configuration, with the work
+    /// it cost.
+    fn hand_back(self, warm: &mut WarmStart) {
+        if let Self::Reused(sequence) = self {
+            warm.iterations += sequence.iterations();
+            warm.factorisations += sequence.factorisations();
+            warm.reference = Some(sequence.into_reference());
         }
     }
 }
@@ -394,7 +430,7 @@ fn contact_rows(
 /// non-smooth contact dynamics, here without inertia), 100 sweeps: exact for one contact,
 /// converged for the few contacts of bounced pairs.
 fn constraint_correction(
-    mobility: &SceneMobility,
+    mobility: &mut SceneMobility,
     xi0: &DVector<f64>,
     rows: &[DVector<f64>],
 ) -> Result<DVector<f64>, DynamicsError> {
@@ -504,7 +540,8 @@ mod tests {
         scene.force_per_sphere = Vector3::new(0.2, -1.0, 0.1);
         let sd = SdOptions::default();
         let fast = body_velocities(&mut scene, &sd, BodyCoupling::Dense).unwrap()[0];
-        let full = full_twists(&scene, &poses(&scene), &sd, 0.0).unwrap()[0];
+        let full =
+            full_twists(&scene, &poses(&scene), &sd, 0.0, &mut WarmStart::default()).unwrap()[0];
         let scale = fast.v.norm();
         assert!((fast.v - full.v).norm() < 1e-9 * scale);
         assert!((fast.w - full.w).norm() < 1e-9 * scale);
@@ -567,8 +604,59 @@ mod tests {
         )
         .unwrap();
         assert!(matches!(
-            SceneMobility::new(&config, &sd, 0, &[true; 3]).unwrap(),
+            SceneMobility::new(&config, &sd, 0, &[true; 3], &mut cold()).unwrap(),
             SceneMobility::Iterative(_)
         ));
+    }
+
+    #[test]
+    fn time_stepping_a_large_scene_reuses_the_factorisation_with_the_direct_answer() {
+        // Four DLCA-42 aggregates a radius apart (one near group, so every evaluation is
+        // the whole scene's dense solve), 168 spheres: past REUSE_FROM_SPHERES, the run
+        // preconditions each evaluation with an earlier factorisation. Its velocities are
+        // the direct solve's to the GMRES tolerance (1e-10 of the block system; 1e-8 of
+        // the fastest body allows for the conditioning of R_body), with fewer
+        // factorisations than evaluations.
+        let shapes: Vec<Vec<Vector3<f64>>> = (0..4)
+            .map(|k| crate::generate::dlca(42, 11 + k, &Default::default()).unwrap())
+            .collect();
+        let radius = |shape: &[Vector3<f64>]| {
+            let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
+            shape.iter().map(|p| (p - c).norm()).fold(0.0, f64::max) + 1.0
+        };
+        let spacing = 2.0 * shapes.iter().map(|s| radius(s)).fold(0.0, f64::max) + 1.0;
+        let mut positions = Vec::new();
+        let mut labels = Vec::new();
+        for (k, shape) in shapes.iter().enumerate() {
+            let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
+            let at = Vector3::new((k % 2) as f64, (k / 2) as f64, 0.0) * spacing;
+            positions.extend(shape.iter().map(|p| p - c + at));
+            labels.extend([k as i64; 42]);
+        }
+        assert!(positions.len() >= REUSE_FROM_SPHERES);
+        let mut scene =
+            Scene::from_configuration(&Configuration::new(positions, &labels).unwrap()).unwrap();
+        let options = crate::dynamics::AdvanceOptions {
+            dt: 0.25,
+            ..Default::default()
+        };
+        let sd = options.sd;
+        let mut worst: f64 = 0.0;
+        let report =
+            crate::dynamics::advance_observed(&mut scene, 1.0, &options, |state, twists| {
+                let direct = full_twists(state, &poses(state), &sd, 0.0, &mut WarmStart::default());
+                let direct = direct.unwrap();
+                let scale = direct.iter().map(|t| t.v.norm()).fold(0.0, f64::max);
+                for (d, t) in direct.iter().zip(twists) {
+                    worst = worst.max((d.v - t.v).norm().max((d.w - t.w).norm()) / scale);
+                }
+                std::ops::ControlFlow::Continue(())
+            })
+            .unwrap();
+        assert!(worst < 1e-8, "worst relative difference {worst:e}");
+        assert!(
+            report.factorisations < report.evaluations && report.linear_iterations > 0,
+            "{report:?}"
+        );
     }
 }

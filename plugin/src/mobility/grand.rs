@@ -29,14 +29,14 @@ pub fn grand_mobility(positions: &[Vector3<f64>], truncation: Truncation) -> Mat
 pub fn grand_mobility_lower(positions: &[Vector3<f64>], truncation: Truncation) -> Mat<f64> {
     let n = positions.len() * truncation.dof();
     let mut m = Mat::zeros(n, n);
-    fill_lower(positions, truncation, &mut m);
+    assemble_lower_into(positions, truncation, &mut m);
     m
 }
 
 /// Writes the grand mobility into `out`, which must already be `(N dof) x (N dof)`; every
 /// entry is overwritten (lets callers reuse the allocation between time steps).
 pub fn assemble_into(positions: &[Vector3<f64>], truncation: Truncation, out: &mut Mat<f64>) {
-    fill_lower(positions, truncation, out);
+    assemble_lower_into(positions, truncation, out);
     let n = out.nrows();
     for c in 1..n {
         for r in 0..c {
@@ -45,7 +45,9 @@ pub fn assemble_into(positions: &[Vector3<f64>], truncation: Truncation, out: &m
     }
 }
 
-fn fill_lower(positions: &[Vector3<f64>], truncation: Truncation, out: &mut Mat<f64>) {
+/// Writes the lower triangle (diagonal blocks included) of the grand mobility into `out`,
+/// which must already be `(N dof) x (N dof)`; the strict upper triangle is left as it was.
+pub fn assemble_lower_into(positions: &[Vector3<f64>], truncation: Truncation, out: &mut Mat<f64>) {
     let dof = truncation.dof();
     let n = positions.len() * dof;
     assert_eq!(out.nrows(), n, "grand mobility: wrong row count");

@@ -29,7 +29,7 @@ pub mod pair_tensors;
 #[cfg(test)]
 mod faxen_check;
 
-pub use grand::{assemble_into, grand_mobility, grand_mobility_lower};
+pub use grand::{assemble_into, assemble_lower_into, grand_mobility, grand_mobility_lower};
 pub use pair_tensors::{
     pair_mobility_ft, pair_mobility_fts, self_mobility_ft, self_mobility_fts, write_pair_fts,
     write_pair_fts_sized, BlockFt, BlockFts, PairFunctions,

@@ -33,6 +33,11 @@ impl FarField {
         self.factor.solve_lower_in_place(rhs);
     }
 
+    /// Overwrites `rhs` with `L^-T rhs`: `M^-1 = L^-T L^-1`.
+    pub fn half_solve_transpose_in_place(&self, rhs: MatMut<'_, f64>) {
+        self.factor.solve_lower_transpose_in_place(rhs);
+    }
+
     /// Overwrites `rhs` (columns of grand velocities) with `M^-1 rhs`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, f64>) {
         self.factor.solve_in_place(rhs);

@@ -16,6 +16,7 @@ mod iterative_tests;
 mod model;
 mod near_field;
 mod principal_frame;
+mod reused_factorisation;
 mod system;
 
 pub use auto::{
@@ -35,6 +36,9 @@ pub use model::{Lubrication, Model, UnknownModel};
 pub use near_field::{
     near_field_corrections_at, pair_correction, pair_correction_direct, NearFieldOptions,
     PairCorrection, PairEvaluation, PairFarField, FTS_CUTOFF, FT_CUTOFF,
+};
+pub use reused_factorisation::{
+    FactoredReference, SequenceMobility, MAX_ITERATIONS, REFRESH_AFTER, REUSE_FROM_SPHERES,
 };
 pub use system::{
     dense_peak_bytes, SdError, SdOptions, SphereLoads, StokesianSystem, MAX_DENSE_BYTES,

@@ -16,6 +16,7 @@ use super::near_field::{
     near_field_corrections, near_field_corrections_at, NearFieldOptions, PairCorrection,
     PairFarField,
 };
+use super::reused_factorisation::ReferenceParts;
 use crate::geometry::{Configuration, GeometryError};
 use crate::multipole::{galerkin_bytes, MultipoleFarField};
 use crate::periodic::{EwaldInfo, PeriodicError};
@@ -171,6 +172,70 @@ fn not_positive_definite(index: usize) -> SdError {
     SdError::FarFieldNotPositiveDefinite { index }
 }
 
+/// The pair corrections of an `rpy`/`sd` model in free space: every pair within the
+/// truncation's lubrication cut-off that the model's lubrication applies to.
+pub(crate) fn free_space_near_field(
+    config: &Configuration,
+    options: &SdOptions,
+) -> Vec<PairCorrection> {
+    let model = options.model;
+    let truncation = model.truncation();
+    let body_of = config.body_of();
+    let same_body = |i: usize, j: usize| body_of[i] == body_of[j];
+    let mut pairs = match model.lubrication() {
+        Lubrication::None => Vec::new(),
+        _ => config.pairs_within(options.near_field.cutoff_for(truncation)),
+    };
+    pairs.retain(|&(i, j)| model.lubrication().applies(same_body(i, j)));
+    near_field_corrections(
+        config.positions(),
+        &pairs,
+        same_body,
+        &options.near_field,
+        truncation,
+    )
+}
+
+/// `Sigma^T Delta Sigma`, the pair corrections projected on their bodies (`6B x 6B`): each
+/// pair's F/T block in parallel over pairs (four `6 x 6` blocks each), then summed.
+pub(crate) fn projected_near_field(rigid: &RigidMap, pairs: &[PairCorrection]) -> DMatrix<f64> {
+    let body_of = rigid.body_of();
+    let projected: Vec<[(usize, usize, Matrix6<f64>); 4]> = pairs
+        .par_iter()
+        .map(|pair| {
+            let spheres = [pair.i, pair.j];
+            let arms = spheres.map(|a| rigid.sphere_block(a));
+            std::array::from_fn(|k| {
+                let (sa, sb) = (k / 2, k % 2);
+                let block = pair.ft.fixed_view::<6, 6>(FT_DOF * sa, FT_DOF * sb);
+                let (a, b) = (spheres[sa], spheres[sb]);
+                (
+                    body_of[a],
+                    body_of[b],
+                    arms[sa].transpose() * block * arms[sb],
+                )
+            })
+        })
+        .collect();
+    let nb = rigid.ncols();
+    let mut r = DMatrix::zeros(nb, nb);
+    for (ba, bb, block) in projected.iter().flatten() {
+        let mut target = r.fixed_view_mut::<6, 6>(6 * ba, 6 * bb);
+        target += block;
+    }
+    r
+}
+
+/// The body resistance with the pieces of it a reused factorisation keeps.
+struct BodyResistanceParts {
+    /// `Y = L^-1 Sigma`.
+    half: Mat<f64>,
+    /// `Y^T Y = Sigma^T M^-1 Sigma`.
+    far_body: DMatrix<f64>,
+    /// `R_body = Y^T Y + Sigma^T Delta Sigma`, symmetrised.
+    resistance: DMatrix<f64>,
+}
+
 impl Parts {
     /// The multipole rung of order `order` in free space: Galerkin far field, pair
     /// corrections `R2B - Z_L` within the rung's cutoff.
@@ -206,28 +271,19 @@ impl Parts {
     /// The `rpy`/`sd` models in free space: the factored grand mobility and the pair
     /// corrections the model's lubrication applies to.
     fn free_space(config: &Configuration, options: &SdOptions) -> Result<Self, SdError> {
-        let model = options.model;
-        let truncation = model.truncation();
+        let truncation = options.model.truncation();
         let positions = config.positions();
-        let body_of = config.body_of();
-        let same_body = |i: usize, j: usize| body_of[i] == body_of[j];
-        let mut pairs = match model.lubrication() {
-            Lubrication::None => Vec::new(),
-            _ => config.pairs_within(options.near_field.cutoff_for(truncation)),
-        };
-        pairs.retain(|&(i, j)| model.lubrication().applies(same_body(i, j)));
         Ok(Self {
-            rigid: RigidMap::new(positions, body_of, &config.body_centres(), truncation.dof()),
+            rigid: RigidMap::new(
+                positions,
+                config.body_of(),
+                &config.body_centres(),
+                truncation.dof(),
+            ),
             far_field: FarFieldOperator::Grand(
                 FarField::new(positions, truncation).map_err(not_positive_definite)?,
             ),
-            near_field: near_field_corrections(
-                positions,
-                &pairs,
-                same_body,
-                &options.near_field,
-                truncation,
-            ),
+            near_field: free_space_near_field(config, options),
             ewald: None,
             warnings: Vec::new(),
         })
@@ -364,42 +420,48 @@ impl StokesianSystem {
     /// The rigid-body resistance `Sigma^T R Sigma` (6B x 6B, per body `[V, W]` about the
     /// body centre): `F_hydro = -R_body xi`. Symmetric positive definite.
     pub fn body_resistance(&self) -> DMatrix<f64> {
-        // Sigma^T M^-1 Sigma = Y^T Y, Y = L^-1 Sigma: one triangular solve, not two.
-        let y = self.far_field.half_solve(self.rigid.dense());
-        let far = y.transpose() * &y;
-        let nb = self.rigid.ncols();
-        let mut r = DMatrix::from_fn(nb, nb, |i, j| far[(i, j)]);
-        self.add_projected_near_field(&mut r);
-        // Symmetrise the rounding of the pair blocks' projections.
-        let rt = r.transpose();
-        (r + rt) * 0.5
+        self.body_resistance_parts().resistance
     }
 
-    /// Adds `Sigma^T Delta Sigma`: each pair's F/T correction projected on its bodies (in
-    /// parallel over pairs, four `6 x 6` blocks each), then summed into `r`.
-    fn add_projected_near_field(&self, r: &mut DMatrix<f64>) {
-        let body_of = self.rigid.body_of();
-        let projected: Vec<[(usize, usize, Matrix6<f64>); 4]> = self
-            .near_field
-            .par_iter()
-            .map(|pair| {
-                let spheres = [pair.i, pair.j];
-                let arms = spheres.map(|a| self.rigid.sphere_block(a));
-                std::array::from_fn(|k| {
-                    let (sa, sb) = (k / 2, k % 2);
-                    let block = pair.ft.fixed_view::<6, 6>(FT_DOF * sa, FT_DOF * sb);
-                    let (a, b) = (spheres[sa], spheres[sb]);
-                    (
-                        body_of[a],
-                        body_of[b],
-                        arms[sa].transpose() * block * arms[sb],
-                    )
-                })
-            })
-            .collect();
-        for (ba, bb, block) in projected.iter().flatten() {
-            let mut target = r.fixed_view_mut::<6, 6>(6 * ba, 6 * bb);
-            target += block;
+    /// `Y = L^-1 Sigma` and the body resistance from it: `Sigma^T M^-1 Sigma = Y^T Y`, one
+    /// triangular solve, not two; plus `Sigma^T Delta Sigma`, symmetrised.
+    fn body_resistance_parts(&self) -> BodyResistanceParts {
+        let half = self.far_field.half_solve(self.rigid.dense());
+        let far = half.transpose() * &half;
+        let nb = self.rigid.ncols();
+        let far_body = DMatrix::from_fn(nb, nb, |i, j| far[(i, j)]);
+        let r = &far_body + projected_near_field(&self.rigid, &self.near_field);
+        // Symmetrise the rounding of the pair blocks' projections.
+        let rt = r.transpose();
+        BodyResistanceParts {
+            half,
+            far_body,
+            resistance: (r + rt) * 0.5,
+        }
+    }
+
+    /// The factored grand mobility, `Y` and the body resistance of a free-space `rpy`/`sd`
+    /// system, kept to precondition nearby configurations
+    /// ([`super::reused_factorisation::FactoredReference`]); `None`
+    /// for the multipole rung and in a periodic cell.
+    pub(crate) fn into_reference_parts(self) -> Option<ReferenceParts> {
+        if self.ewald.is_some() {
+            return None;
+        }
+        let BodyResistanceParts {
+            half,
+            far_body,
+            resistance,
+        } = self.body_resistance_parts();
+        match self.far_field {
+            FarFieldOperator::Grand(far) => Some(ReferenceParts {
+                far,
+                body_of: self.rigid.body_of().to_vec(),
+                half,
+                far_body,
+                resistance,
+            }),
+            FarFieldOperator::Multipole(_) => None,
         }
     }
 

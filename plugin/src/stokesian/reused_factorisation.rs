@@ -1,0 +1,481 @@
+//! The free-space mobility problem of a configuration near one already factored. Time
+//! stepping moves the spheres little from one evaluation to the next, so the far-field
+//! factorisation of an earlier configuration, the *reference* (`M_o = L L^T`,
+//! `Y = L^-1 Sigma_o`), preconditions the new configuration's system instead of being
+//! repeated.
+//!
+//! With the far field's sphere forces `f` as unknowns beside the body velocities `xi`, the
+//! mobility problem `R_body xi = F` of [`super::StokesianSystem`]
+//! (`R_body = Sigma^T M^-1 Sigma + P`, `P = Sigma^T Delta Sigma`, thesis eq. 4.6 projected
+//! on the bodies) is the block system
+//!
+//! ```text
+//! [ M         -Sigma ] [ f  ]   [ 0 ]
+//! [ Sigma^T    P     ] [ xi ] = [ F ]
+//! ```
+//!
+//! (eliminating `f = M^-1 Sigma xi` gives back `R_body xi = F`). GMRES solves it with the
+//! new configuration's `M`, `Sigma` and `P`, right-preconditioned by the exact inverse of
+//! the same system with the reference's `M_o` and `Sigma_o` and the new `P` (lubrication
+//! changes fastest near contact, and its body block is cheap): for a residual
+//! `(r_f, r_xi)`,
+//!
+//! ```text
+//! z = L^-1 r_f,    S xi = r_xi - Y^T z  (S = Y^T Y + P),    f = L^-T (z + Y xi),
+//! ```
+//!
+//! so an iteration is one product with the lower triangle of `M` and two triangular
+//! solves, `O(N^2)`, where a factorisation is `O(N^3)`. The solve stops at the relative
+//! residual [`GMRES_TOLERANCE`] of the block system, so the body velocities are the direct
+//! solve's to about that. When GMRES needs more than [`MAX_ITERATIONS`] (the configuration
+//! has moved too far from the reference), the configuration is factored afresh and becomes
+//! the reference; when it needed more than [`REFRESH_AFTER`], the next configuration is.
+
+use super::far_field::FarField;
+use super::iterative::GMRES_TOLERANCE;
+use super::system::{free_space_near_field, projected_near_field, SdError, SdOptions};
+use super::{Boundary, StokesianSystem};
+use crate::dense::symmetric_lower_times;
+use crate::geometry::Configuration;
+use crate::mobility::assemble_lower_into;
+use crate::periodic::{gmres, GmresOptions};
+use crate::rigid::RigidMap;
+use faer::Mat;
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+/// Scenes of at least this many spheres are solved with a reused factorisation by time
+/// stepping (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles
+/// against the factorisation's `n^3/3` flops; below about 150 spheres (`sd-fts`, measured
+/// with `examples/bench_reused_factorisation.rs`, docs/performance.md) the 7 or so
+/// iterations of a step's move cost more than factoring afresh.
+pub const REUSE_FROM_SPHERES: usize = 160;
+
+/// GMRES iterations after which a configuration is factored afresh instead.
+pub const MAX_ITERATIONS: usize = 24;
+
+/// GMRES iterations beyond which the reference is refreshed at the next configuration.
+pub const REFRESH_AFTER: usize = 8;
+
+/// What [`StokesianSystem::into_reference_parts`] hands over from a factored system.
+pub(crate) struct ReferenceParts {
+    /// `M_o = L L^T`.
+    pub far: FarField,
+    /// Body of each sphere.
+    pub body_of: Vec<usize>,
+    /// `Y = L^-1 Sigma_o`.
+    pub half: Mat<f64>,
+    /// `Y^T Y`.
+    pub far_body: DMatrix<f64>,
+    /// `R_body` at the reference.
+    pub resistance: DMatrix<f64>,
+}
+
+/// An earlier configuration's factored far field, kept to precondition the ones after it.
+pub struct FactoredReference {
+    options: SdOptions,
+    body_of: Vec<usize>,
+    far: FarField,
+    half: Mat<f64>,
+    /// `Y^T Y = Sigma_o^T M_o^-1 Sigma_o`.
+    far_body: DMatrix<f64>,
+    /// Cholesky factor of `R_body` at the reference (its own mobility problems).
+    direct: Cholesky<f64, Dyn>,
+    /// True once a solve needed more than [`REFRESH_AFTER`] iterations.
+    stale: bool,
+    /// A matrix of the far field's size to assemble the next configuration's `M` into.
+    spare: Option<Mat<f64>>,
+}
+
+impl FactoredReference {
+    /// Factors `config` (free space, an `rpy`/`sd` model); `Ok(None)` for a model or
+    /// boundary without a reusable factorisation (the multipole rung, a periodic cell).
+    fn factor(config: &Configuration, options: &SdOptions) -> Result<Option<Self>, SdError> {
+        let Some(parts) = StokesianSystem::new(config, options)?.into_reference_parts() else {
+            return Ok(None);
+        };
+        let direct = parts
+            .resistance
+            .clone()
+            .cholesky()
+            .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
+        Ok(Some(Self {
+            options: *options,
+            body_of: parts.body_of,
+            far: parts.far,
+            half: parts.half,
+            far_body: parts.far_body,
+            direct,
+            stale: false,
+            spare: None,
+        }))
+    }
+
+    /// Whether this reference can precondition `config`: the same spheres in the same
+    /// bodies, the same options, and not stale.
+    fn serves(&self, config: &Configuration, options: &SdOptions) -> bool {
+        !self.stale && self.options == *options && self.body_of == config.body_of()
+    }
+}
+
+/// One configuration's parts for the block system: its `M` (lower triangle), `Sigma`, `P`
+/// and the preconditioner's Schur complement `S = Y^T Y + P`.
+struct Nearby {
+    lower: Mat<f64>,
+    rigid: RigidMap,
+    near_body: DMatrix<f64>,
+    schur: Cholesky<f64, Dyn>,
+}
+
+/// The body mobility of one configuration of a sequence of nearby ones: at the reference
+/// itself by the reference's Cholesky factor of `R_body`, elsewhere by preconditioned
+/// GMRES (module doc).
+pub struct SequenceMobility {
+    config: Configuration,
+    reference: FactoredReference,
+    /// `None` when `config` is the reference's configuration.
+    nearby: Option<Nearby>,
+    iterations: usize,
+    factorisations: usize,
+}
+
+impl SequenceMobility {
+    /// The mobility of `config` with `previous` as reference when it serves; factored
+    /// afresh otherwise. `Ok(None)` for a model or boundary that has no reusable
+    /// factorisation (the multipole rung, a periodic cell).
+    pub fn new(
+        config: &Configuration,
+        options: &SdOptions,
+        previous: Option<FactoredReference>,
+    ) -> Result<Option<Self>, SdError> {
+        if options.boundary != Boundary::Free || options.model.multipole_order().is_some() {
+            return Ok(None);
+        }
+        if let Some(mut reference) = previous.filter(|r| r.serves(config, options)) {
+            if let Some(nearby) = Nearby::new(config, options, &mut reference) {
+                return Ok(Some(Self {
+                    config: config.clone(),
+                    reference,
+                    nearby: Some(nearby),
+                    iterations: 0,
+                    factorisations: 0,
+                }));
+            }
+        }
+        Ok(
+            FactoredReference::factor(config, options)?.map(|reference| Self {
+                config: config.clone(),
+                reference,
+                nearby: None,
+                iterations: 0,
+                factorisations: 1,
+            }),
+        )
+    }
+
+    /// Body velocities `xi` (`[V, W]` per body about its centre) under the loads `load`
+    /// (`[F, T]` per body).
+    pub fn solve(&mut self, load: &[f64]) -> Result<Vec<f64>, SdError> {
+        let expected = self.reference.far_body.nrows();
+        if load.len() != expected {
+            return Err(SdError::Length {
+                expected,
+                got: load.len(),
+            });
+        }
+        if let Some(nearby) = &self.nearby {
+            match nearby.solve(&self.reference, load) {
+                Some((xi, iterations)) => {
+                    self.iterations += iterations;
+                    self.reference.stale |= iterations > REFRESH_AFTER;
+                    return Ok(xi);
+                }
+                None => {
+                    self.iterations += MAX_ITERATIONS;
+                    self.refactor()?;
+                }
+            }
+        }
+        let xi = self
+            .reference
+            .direct
+            .solve(&DVector::from_column_slice(load));
+        Ok(xi.as_slice().to_vec())
+    }
+
+    /// Makes the configuration its own reference.
+    fn refactor(&mut self) -> Result<(), SdError> {
+        let spare = self.nearby.take().map(|n| n.lower);
+        self.reference = FactoredReference::factor(&self.config, &self.reference.options)?
+            .expect("a configuration that had a reference has a factorisation");
+        self.reference.spare = spare;
+        self.factorisations += 1;
+        Ok(())
+    }
+
+    /// GMRES iterations of this configuration's solves so far.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// Far-field factorisations this configuration needed (0 when the reference served).
+    pub fn factorisations(&self) -> usize {
+        self.factorisations
+    }
+
+    /// The reference, for the next configuration.
+    pub fn into_reference(self) -> FactoredReference {
+        let mut reference = self.reference;
+        if let Some(nearby) = self.nearby {
+            reference.spare = Some(nearby.lower);
+        }
+        reference
+    }
+}
+
+impl Nearby {
+    /// The parts of `config`; `None` when the preconditioner's Schur complement is not
+    /// positive definite (then the configuration is factored afresh).
+    fn new(
+        config: &Configuration,
+        options: &SdOptions,
+        reference: &mut FactoredReference,
+    ) -> Option<Self> {
+        let truncation = options.model.truncation();
+        let n = config.len() * truncation.dof();
+        let mut lower = reference
+            .spare
+            .take()
+            .filter(|m| m.nrows() == n)
+            .unwrap_or_else(|| Mat::zeros(n, n));
+        assemble_lower_into(config.positions(), truncation, &mut lower);
+        let rigid = RigidMap::new(
+            config.positions(),
+            config.body_of(),
+            &config.body_centres(),
+            truncation.dof(),
+        );
+        let near_body = projected_near_field(&rigid, &free_space_near_field(config, options));
+        let schur = (&reference.far_body + &near_body).cholesky()?;
+        Some(Self {
+            lower,
+            rigid,
+            near_body,
+            schur,
+        })
+    }
+
+    /// `xi` and the iterations spent, or `None` when GMRES did not converge within
+    /// [`MAX_ITERATIONS`].
+    fn solve(&self, reference: &FactoredReference, load: &[f64]) -> Option<(Vec<f64>, usize)> {
+        let n_f = self.lower.nrows();
+        let n_xi = load.len();
+        let mut b = vec![0.0; n_f + n_xi];
+        b[n_f..].copy_from_slice(load);
+        let mut x = vec![0.0; n_f + n_xi];
+        let apply = |v: &[f64], out: &mut [f64]| {
+            let (f, xi) = v.split_at(n_f);
+            let (out_f, out_xi) = out.split_at_mut(n_f);
+            symmetric_lower_times(&self.lower, f, out_f);
+            for (o, s) in out_f.iter_mut().zip(self.rigid.apply(xi)) {
+                *o -= s;
+            }
+            let p_xi = &self.near_body * DVector::from_column_slice(xi);
+            for ((o, s), p) in out_xi
+                .iter_mut()
+                .zip(self.rigid.apply_transpose(f))
+                .zip(p_xi.iter())
+            {
+                *o = s + p;
+            }
+        };
+        let precondition = |r: &[f64], out: &mut [f64]| {
+            let (r_f, r_xi) = r.split_at(n_f);
+            let mut z = Mat::from_fn(n_f, 1, |i, _| r_f[i]);
+            reference.far.half_solve_in_place(z.as_mut());
+            let y = &reference.half;
+            let rhs = DVector::from_fn(n_xi, |k, _| {
+                r_xi[k]
+                    - y.col_as_slice(k)
+                        .iter()
+                        .zip(z.col_as_slice(0))
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>()
+            });
+            let xi = self.schur.solve(&rhs);
+            for (k, &xk) in xi.iter().enumerate() {
+                for (zi, yi) in z.col_as_slice_mut(0).iter_mut().zip(y.col_as_slice(k)) {
+                    *zi += yi * xk;
+                }
+            }
+            reference.far.half_solve_transpose_in_place(z.as_mut());
+            out[..n_f].copy_from_slice(z.col_as_slice(0));
+            out[n_f..].copy_from_slice(xi.as_slice());
+        };
+        let options = GmresOptions {
+            tolerance: GMRES_TOLERANCE,
+            restart: MAX_ITERATIONS,
+            max_iterations: MAX_ITERATIONS,
+        };
+        let info = gmres(apply, precondition, &b, &mut x, &options).ok()?;
+        Some((x[n_f..].to_vec(), info.iterations))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stokesian::Model;
+    use nalgebra::{UnitQuaternion, Vector3};
+
+    /// Three rigid bodies of four spheres each (a tetrahedron, a chain, a square), a
+    /// sphere diameter and a half apart, turned by `angle` about a tilted axis each and
+    /// shifted by `shift` (a stand-in for a few time steps' motion).
+    fn bodies(angle: f64, shift: f64) -> Configuration {
+        let h = 3f64.sqrt();
+        let shapes: [[Vector3<f64>; 4]; 3] = [
+            [
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(2.0, 0.0, 0.0),
+                Vector3::new(1.0, h, 0.0),
+                Vector3::new(1.0, h / 3.0, (8.0f64 / 3.0).sqrt() * 1.0),
+            ],
+            [0.0, 2.0, 4.0, 6.0].map(|x| Vector3::new(x, 0.0, 0.0)),
+            [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)].map(|(x, z)| Vector3::new(x, 0.0, z)),
+        ];
+        let origins = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(-1.0, 4.6 + shift, 0.3),
+            Vector3::new(0.5 - shift, 8.0, -0.4),
+        ];
+        let mut positions = Vec::new();
+        let mut labels = Vec::new();
+        for (b, (shape, origin)) in shapes.iter().zip(origins).enumerate() {
+            let axis = nalgebra::Unit::new_normalize(Vector3::new(1.0, 2.0, 0.5 + b as f64));
+            let q = UnitQuaternion::from_axis_angle(&axis, angle * (b + 1) as f64);
+            positions.extend(shape.iter().map(|p| origin + q * p));
+            labels.extend([b as i64; 4]);
+        }
+        Configuration::new(positions, &labels).unwrap()
+    }
+
+    fn direct(config: &Configuration, options: &SdOptions, load: &[f64]) -> Vec<f64> {
+        StokesianSystem::new(config, options)
+            .unwrap()
+            .body_velocities(load)
+            .unwrap()
+    }
+
+    fn load() -> Vec<f64> {
+        (0..18).map(|k| ((k * 7 % 11) as f64 - 5.0) * 0.1).collect()
+    }
+
+    fn relative_error(a: &[f64], b: &[f64]) -> f64 {
+        let scale = b.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+            / scale
+    }
+
+    #[test]
+    fn a_nearby_configuration_gets_the_direct_answer_from_the_reference_factorisation() {
+        // The answer is the direct solve's to the GMRES residual (1e-10 of the block
+        // system; the bodies' resistance has a condition number of order 1e2 here): 1e-8.
+        for model in [Model::SdFts, Model::SdFtsInter, Model::RpyFts, Model::SdFt] {
+            let options = SdOptions {
+                model,
+                ..SdOptions::default()
+            };
+            let start = bodies(0.0, 0.0);
+            let mut first = SequenceMobility::new(&start, &options, None)
+                .unwrap()
+                .unwrap();
+            assert_eq!(first.factorisations(), 1);
+            let at_start = first.solve(&load()).unwrap();
+            assert!(relative_error(&at_start, &direct(&start, &options, &load())) < 1e-13);
+            let moved = bodies(0.02, 0.05);
+            let mut next = SequenceMobility::new(&moved, &options, Some(first.into_reference()))
+                .unwrap()
+                .unwrap();
+            let xi = next.solve(&load()).unwrap();
+            let error = relative_error(&xi, &direct(&moved, &options, &load()));
+            assert!(error < 1e-8, "{model}: error {error:e}");
+            assert_eq!(next.factorisations(), 0, "{model}");
+            assert!(
+                (1..=REFRESH_AFTER).contains(&next.iterations()),
+                "{model}: {} iterations",
+                next.iterations()
+            );
+        }
+    }
+
+    #[test]
+    fn a_configuration_far_from_the_reference_is_factored_afresh_with_the_same_answer() {
+        // Turned by 0.3 to 0.9 rad and shifted by half a radius, the old factorisation is no
+        // longer a good preconditioner: either GMRES converges slowly (the reference is
+        // then marked stale) or it gives up and the configuration is factored. Both give
+        // the direct answer.
+        let options = SdOptions {
+            model: Model::SdFts,
+            ..SdOptions::default()
+        };
+        let first = SequenceMobility::new(&bodies(0.0, 0.0), &options, None)
+            .unwrap()
+            .unwrap();
+        let far = bodies(0.3, 0.5);
+        let mut next = SequenceMobility::new(&far, &options, Some(first.into_reference()))
+            .unwrap()
+            .unwrap();
+        let xi = next.solve(&load()).unwrap();
+        assert!(relative_error(&xi, &direct(&far, &options, &load())) < 1e-8);
+        let refreshed = next.factorisations() == 1 || next.iterations() > REFRESH_AFTER;
+        assert!(refreshed, "{} iterations", next.iterations());
+        let after = SequenceMobility::new(&far, &options, Some(next.into_reference()))
+            .unwrap()
+            .unwrap();
+        assert!(
+            after.factorisations() == 1 || after.nearby.is_some(),
+            "a stale reference is not used again"
+        );
+    }
+
+    #[test]
+    fn other_bodies_or_options_are_not_served_by_the_reference() {
+        let options = SdOptions {
+            model: Model::SdFts,
+            ..SdOptions::default()
+        };
+        let start = bodies(0.0, 0.0);
+        let reference = || {
+            SequenceMobility::new(&start, &options, None)
+                .unwrap()
+                .unwrap()
+                .into_reference()
+        };
+        // Two of the bodies merged into one.
+        let positions = start.positions().to_vec();
+        let labels: Vec<i64> = (0..12).map(|i| if i < 8 { 0 } else { 1 }).collect();
+        let merged = Configuration::new(positions, &labels).unwrap();
+        let m = SequenceMobility::new(&merged, &options, Some(reference()))
+            .unwrap()
+            .unwrap();
+        assert_eq!(m.factorisations(), 1);
+        let other_model = SdOptions {
+            model: Model::RpyFts,
+            ..options
+        };
+        let m = SequenceMobility::new(&start, &other_model, Some(reference()))
+            .unwrap()
+            .unwrap();
+        assert_eq!(m.factorisations(), 1);
+        // The multipole rung has no reusable factorisation.
+        let multipole = SdOptions {
+            model: Model::MpL2,
+            ..options
+        };
+        assert!(SequenceMobility::new(&start, &multipole, None)
+            .unwrap()
+            .is_none());
+    }
+}

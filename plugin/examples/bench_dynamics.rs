@@ -4,17 +4,23 @@
 //!
 //! `cargo run --release -p easd --example bench_dynamics [-- REPEATS]`
 //!
-//! The full path is forced by a tracer sphere 10^4 a away (two bodies): every velocity
-//! evaluation then assembles and factors the SD system of all 129 spheres.
+//! The full path is forced by a tracer sphere 10^4 a away (two bodies) and the dense body
+//! coupling: every velocity evaluation then assembles and factors the SD system of all 129
+//! spheres. The last case,
+//! four DLCA-64 aggregates in one near group (256 spheres), times an evaluation of the
+//! stepping, which reuses an earlier factorisation, against one direct solve of its start.
 
 mod common;
 
 use common::best_of;
 
-use easd::dynamics::{advance, AdvanceOptions, Integrator, OnContact, Scene, TrimerScene};
+use easd::dynamics::{
+    advance, AdvanceOptions, BodyCoupling, Integrator, OnContact, Scene, TrimerScene,
+};
 use easd::generate::{dlca, DlcaOptions};
 use easd::geometry::Configuration;
-use nalgebra::Vector3;
+use easd::stokesian::{SdOptions, StokesianSystem};
+use nalgebra::{DVector, Vector3};
 
 fn main() {
     let repeats: usize = std::env::args()
@@ -50,10 +56,14 @@ fn main() {
     labels.push(1);
     let two = Scene::from_configuration(&Configuration::new(positions, &labels).expect("valid"))
         .expect("scene");
+    let dense = AdvanceOptions {
+        coupling: BodyCoupling::Dense,
+        ..rk4
+    };
     let steps = 3;
     let t = best_of(repeats.min(2), || {
         let mut s = two.clone();
-        advance(&mut s, steps as f64 * rk4.dt, &rk4).expect("advance")
+        advance(&mut s, steps as f64 * rk4.dt, &dense).expect("advance")
     });
     println!(
         "| DLCA-128 settling, RK4, full SD each evaluation (+ far tracer) | {steps} | {t:.3} s | {:.1} ms ({:.0}x rung 1) |",
@@ -86,4 +96,59 @@ fn main() {
             1e3 * t / r.steps as f64
         );
     }
+    reused_factorisation(repeats);
+}
+
+/// Four DLCA-64 aggregates a radius apart (one near group), settling by RK4 with the
+/// default model: the time per evaluation against one direct solve of the start.
+fn reused_factorisation(repeats: usize) {
+    let centred: Vec<Vec<Vector3<f64>>> = (0..4)
+        .map(|k| {
+            let shape = dlca(64, 21 + k, &DlcaOptions::default()).expect("dlca");
+            let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
+            shape.iter().map(|p| p - c).collect()
+        })
+        .collect();
+    let radius = centred
+        .iter()
+        .flatten()
+        .map(|p| p.norm())
+        .fold(0.0, f64::max)
+        + 1.0;
+    let mut positions = Vec::new();
+    let mut labels = Vec::new();
+    for (k, shape) in centred.iter().enumerate() {
+        let at = Vector3::new((k % 2) as f64, (k / 2) as f64, 0.0) * (2.0 * radius + 1.0);
+        positions.extend(shape.iter().map(|p| p + at));
+        labels.extend([k as i64; 64]);
+    }
+    let config = Configuration::new(positions, &labels).expect("no overlap");
+    let scene = Scene::from_configuration(&config).expect("scene");
+    let options = AdvanceOptions {
+        dt: 0.25,
+        ..AdvanceOptions::default()
+    };
+    let sd: SdOptions = options.sd;
+    let load = DVector::from_fn(6 * 4, |k, _| if k % 6 == 1 { -64.0 } else { 0.0 });
+    let direct = best_of(repeats, || {
+        let resistance = StokesianSystem::new(&config, &sd)
+            .expect("system")
+            .body_resistance();
+        resistance.cholesky().expect("SPD").solve(&load)
+    });
+    let mut report = None;
+    let t = best_of(repeats.min(2), || {
+        let mut s = scene.clone();
+        report = Some(advance(&mut s, 1.0, &options).expect("advance"));
+    });
+    let r = report.expect("ran");
+    println!(
+        "| 4 x DLCA-64 (256 spheres, one near group), RK4 dt 0.25 to t = 1 ({} evaluations, {} factorisations, {} GMRES iterations) | {} | {t:.3} s | {:.1} ms per evaluation, one direct solve {:.1} ms |",
+        r.evaluations,
+        r.factorisations,
+        r.linear_iterations,
+        r.steps,
+        1e3 * t / r.evaluations as f64,
+        1e3 * direct
+    );
 }

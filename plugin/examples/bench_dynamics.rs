@@ -102,19 +102,7 @@ fn main() {
 /// Four DLCA-64 aggregates a radius apart (one near group), settling by RK4 with the
 /// default model: the time per evaluation against one direct solve of the start.
 fn reused_factorisation(repeats: usize) {
-    let centred: Vec<Vec<Vector3<f64>>> = (0..4)
-        .map(|k| {
-            let shape = dlca(64, 21 + k, &DlcaOptions::default()).expect("dlca");
-            let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
-            shape.iter().map(|p| p - c).collect()
-        })
-        .collect();
-    let radius = centred
-        .iter()
-        .flatten()
-        .map(|p| p.norm())
-        .fold(0.0, f64::max)
-        + 1.0;
+    let (centred, radius) = common::centred_dlca(&[64; 4], 21);
     let mut positions = Vec::new();
     let mut labels = Vec::new();
     for (k, shape) in centred.iter().enumerate() {

@@ -11,7 +11,6 @@
 mod common;
 
 use common::best_of;
-use easd::generate::{dlca, DlcaOptions};
 use easd::geometry::Configuration;
 use easd::stokesian::{SdOptions, SequenceMobility, StokesianSystem};
 use nalgebra::{DVector, UnitQuaternion, Vector3};
@@ -19,20 +18,8 @@ use nalgebra::{DVector, UnitQuaternion, Vector3};
 /// `bodies` DLCA aggregates on a grid three wide in `x` (spacing: the largest bounding
 /// diameter plus 0.6 a), moved by `moved` times a small rigid motion per body.
 fn scene(bodies: usize, moved: f64) -> Configuration {
-    let shapes: Vec<Vec<Vector3<f64>>> = (0..bodies)
-        .map(|b| {
-            let shape = dlca(4 + (b * 5) % 7, 100 + b as u64, &DlcaOptions::default());
-            let shape = shape.expect("dlca");
-            let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
-            shape.iter().map(|p| p - c).collect()
-        })
-        .collect();
-    let radius = shapes
-        .iter()
-        .flatten()
-        .map(|p| p.norm())
-        .fold(0.0, f64::max)
-        + 1.0;
+    let sizes: Vec<usize> = (0..bodies).map(|b| 4 + (b * 5) % 7).collect();
+    let (shapes, radius) = common::centred_dlca(&sizes, 100);
     let spacing = 2.0 * radius + 0.6;
     let mut positions = Vec::new();
     let mut labels = Vec::new();

@@ -2,7 +2,9 @@
 
 #![allow(dead_code)]
 
+use easd::generate::{dlca, DlcaOptions};
 use easd_protocol::{EntryKind, WireEntry};
+use nalgebra::Vector3;
 use std::time::Instant;
 
 /// The shortest wall time of `repeats` runs of `f`, in seconds (a warm-process figure).
@@ -14,6 +16,27 @@ pub fn best_of<T>(repeats: usize, mut f: impl FnMut() -> T) -> f64 {
             start.elapsed().as_secs_f64()
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// DLCA aggregates of `sizes[k]` spheres (seed `seed + k`), each about its centroid, and
+/// the largest bounding radius (sphere radius 1 included).
+pub fn centred_dlca(sizes: &[usize], seed: u64) -> (Vec<Vec<Vector3<f64>>>, f64) {
+    let shapes: Vec<Vec<Vector3<f64>>> = sizes
+        .iter()
+        .zip(seed..)
+        .map(|(&n, seed)| {
+            let shape = dlca(n, seed, &DlcaOptions::default()).expect("dlca");
+            let c = shape.iter().sum::<Vector3<f64>>() / n as f64;
+            shape.iter().map(|p| p - c).collect()
+        })
+        .collect();
+    let radius = shapes
+        .iter()
+        .flatten()
+        .map(|p| p.norm())
+        .fold(0.0, f64::max)
+        + 1.0;
+    (shapes, radius)
 }
 
 /// Peak resident memory of this process so far (`VmHWM`), MiB; NaN where `/proc` has none.

@@ -1,18 +1,18 @@
 //! Benchmark (not a test): where reusing an earlier far-field factorisation pays
-//! (`easd::stokesian::SequenceMobility`, the threshold `REUSE_FROM_SPHERES`). For scenes
+//! (`easd::stokesian::SequenceMobility`, the threshold `REUSE_FROM_UNKNOWNS`). For scenes
 //! of B DLCA aggregates (4 to 10 spheres) on a grid, 0.6 a apart at the closest, one body
 //! mobility problem after a small move of every body (up to 0.04 a and
 //! 0.04 rad) is solved directly (assembly, factorisation, body resistance, Cholesky) and
 //! with the factorisation of the unmoved scene as preconditioner; best of REPEATS.
 //!
-//! `cargo run --release -p easd --example bench_reused_factorisation [-- BODIES REPEATS]`
-//! (BODIES comma-separated, default `10,20,40,60`).
+//! `cargo run --release -p easd --example bench_reused_factorisation [-- BODIES REPEATS
+//! MODEL]` (BODIES comma-separated, default `10,20,40,60`; MODEL default `sd-fts`).
 
 mod common;
 
 use common::best_of;
 use easd::geometry::Configuration;
-use easd::stokesian::{SdOptions, SequenceMobility, StokesianSystem};
+use easd::stokesian::{Model, SdOptions, SequenceMobility, StokesianSystem};
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 
 /// `bodies` DLCA aggregates on a grid three wide in `x` (spacing: the largest bounding
@@ -38,7 +38,13 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let bodies = common::sizes(args.get(1), "10,20,40,60");
     let repeats: usize = args.get(2).map_or(3, |r| r.parse().expect("repeats"));
-    let sd = SdOptions::default();
+    let sd = SdOptions {
+        model: args
+            .get(3)
+            .map_or(Ok(Model::SdFts), |m| m.parse())
+            .expect("a model name"),
+        ..SdOptions::default()
+    };
     println!(
         "| spheres | direct | reused | GMRES iterations | direct / reused |\n|---|---|---|---|---|"
     );

@@ -50,7 +50,7 @@ pub struct AdvanceReport {
     /// from [`ITERATIVE_FROM_SPHERES`](crate::stokesian::ITERATIVE_FROM_SPHERES) spheres,
     /// and the dense free-space ones preconditioned by an earlier factorisation
     /// ([`SequenceMobility`](crate::stokesian::SequenceMobility), from
-    /// [`REUSE_FROM_SPHERES`](crate::stokesian::REUSE_FROM_SPHERES) spheres); 0 when every
+    /// [`REUSE_FROM_UNKNOWNS`](crate::stokesian::REUSE_FROM_UNKNOWNS) unknowns); 0 when every
     /// solve was direct.
     pub linear_iterations: usize,
     /// Dense far-field factorisations of the whole scene (`O(N^3)` each; rung-1 products

@@ -21,7 +21,7 @@ use crate::geometry::Configuration;
 use crate::mobility::Truncation;
 use crate::stokesian::{
     Boundary, FactoredReference, IterativeSd, IterativeSdOptions, SdError, SdOptions,
-    SequenceMobility, StokesianSystem, ITERATIVE_FROM_SPHERES, REUSE_FROM_SPHERES,
+    SequenceMobility, StokesianSystem, ITERATIVE_FROM_SPHERES, REUSE_FROM_UNKNOWNS,
 };
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -252,7 +252,7 @@ enum SceneMobility {
         free: Vec<usize>,
         dof: usize,
     },
-    /// Every body free, from [`REUSE_FROM_SPHERES`] spheres in free space with an
+    /// Every body free, from [`REUSE_FROM_UNKNOWNS`] far-field unknowns in free space with an
     /// `rpy`/`sd` model: the dense solve preconditioned by the far-field factorisation of
     /// an earlier nearby configuration, or factored afresh when none serves.
     Reused(Box<SequenceMobility>),
@@ -288,7 +288,8 @@ impl SceneMobility {
             return Ok(Self::Iterative(Box::new(solve)));
         }
         let all_free = free.iter().all(|&f| f);
-        if all_free && config.len() >= REUSE_FROM_SPHERES {
+        let unknowns = config.len() * sd.model.truncation().dof();
+        if all_free && unknowns >= REUSE_FROM_UNKNOWNS {
             if let Some(sequence) = SequenceMobility::new(config, sd, warm.reference.take())? {
                 return Ok(Self::Reused(Box::new(sequence)));
             }
@@ -611,14 +612,15 @@ mod tests {
 
     #[test]
     fn time_stepping_a_large_scene_reuses_the_factorisation_with_the_direct_answer() {
-        // Four DLCA-42 aggregates a radius apart (one near group, so every evaluation is
-        // the whole scene's dense solve), 168 spheres: past REUSE_FROM_SPHERES, the run
-        // preconditions each evaluation with an earlier factorisation. Its velocities are
-        // the direct solve's to the GMRES tolerance (1e-10 of the block system; 1e-8 of
-        // the fastest body allows for the conditioning of R_body), with fewer
-        // factorisations than evaluations.
+        // Four DLCA-46 aggregates a radius apart (one near group, so every evaluation is
+        // the whole scene's dense solve), 184 spheres of sd-fts (2 024 unknowns): past
+        // REUSE_FROM_UNKNOWNS, the run preconditions each evaluation with an earlier
+        // factorisation. Its velocities are the direct solve's to the GMRES tolerance
+        // (1e-10 of the block system; 1e-8 of the fastest body allows for the conditioning
+        // of R_body), with fewer factorisations than evaluations.
+        const SIZE: usize = 46;
         let shapes: Vec<Vec<Vector3<f64>>> = (0..4)
-            .map(|k| crate::generate::dlca(42, 11 + k, &Default::default()).unwrap())
+            .map(|k| crate::generate::dlca(SIZE, 11 + k, &Default::default()).unwrap())
             .collect();
         let radius = |shape: &[Vector3<f64>]| {
             let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
@@ -631,15 +633,16 @@ mod tests {
             let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
             let at = Vector3::new((k % 2) as f64, (k / 2) as f64, 0.0) * spacing;
             positions.extend(shape.iter().map(|p| p - c + at));
-            labels.extend([k as i64; 42]);
+            labels.extend([k as i64; SIZE]);
         }
-        assert!(positions.len() >= REUSE_FROM_SPHERES);
-        let mut scene =
-            Scene::from_configuration(&Configuration::new(positions, &labels).unwrap()).unwrap();
         let options = crate::dynamics::AdvanceOptions {
             dt: 0.25,
             ..Default::default()
         };
+        let unknowns = positions.len() * options.sd.model.truncation().dof();
+        assert!(unknowns >= REUSE_FROM_UNKNOWNS);
+        let mut scene =
+            Scene::from_configuration(&Configuration::new(positions, &labels).unwrap()).unwrap();
         let sd = options.sd;
         let mut worst: f64 = 0.0;
         let report =

@@ -38,7 +38,7 @@ pub use near_field::{
     PairCorrection, PairEvaluation, PairFarField, FTS_CUTOFF, FT_CUTOFF,
 };
 pub use reused_factorisation::{
-    FactoredReference, SequenceMobility, MAX_ITERATIONS, REFRESH_AFTER, REUSE_FROM_SPHERES,
+    FactoredReference, SequenceMobility, MAX_ITERATIONS, REFRESH_AFTER, REUSE_FROM_UNKNOWNS,
 };
 pub use system::{
     dense_peak_bytes, SdError, SdOptions, SphereLoads, StokesianSystem, MAX_DENSE_BYTES,

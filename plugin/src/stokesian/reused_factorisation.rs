@@ -43,12 +43,14 @@ use crate::rigid::RigidMap;
 use faer::Mat;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-/// Scenes of at least this many spheres are solved with a reused factorisation by time
-/// stepping (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles
-/// against the factorisation's `n^3/3` flops; below about 150 spheres (`sd-fts`, measured
-/// with `examples/bench_reused_factorisation.rs`, docs/performance.md) the 7 or so
-/// iterations of a step's move cost more than factoring afresh.
-pub const REUSE_FROM_SPHERES: usize = 160;
+/// Scenes whose far field has at least this many unknowns `n` (spheres times 6 for F/T
+/// models, 11 for F/T/S) are solved with a reused factorisation by time stepping
+/// (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles against
+/// the factorisation's `n^3/3` flops; below about 1 900 unknowns (measured on the idle
+/// machine with `examples/bench_reused_factorisation.rs` for `sd-fts` and `rpy-ft`,
+/// docs/performance.md) the 6 or 7 iterations after a step's move cost more than
+/// factoring afresh.
+pub const REUSE_FROM_UNKNOWNS: usize = 2000;
 
 /// GMRES iterations after which a configuration is factored afresh instead.
 pub const MAX_ITERATIONS: usize = 24;

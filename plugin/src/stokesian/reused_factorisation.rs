@@ -45,12 +45,13 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 /// Scenes whose far field has at least this many unknowns `n` (spheres times 6 for F/T
 /// models, 11 for F/T/S) are solved with a reused factorisation by time stepping
-/// (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles against
-/// the factorisation's `n^3/3` flops; below about 1 900 unknowns (measured on the idle
-/// machine with `examples/bench_reused_factorisation.rs` for `sd-fts` and `rpy-ft`,
-/// docs/performance.md) the 6 or 7 iterations after a step's move cost more than
-/// factoring afresh.
-pub const REUSE_FROM_UNKNOWNS: usize = 2000;
+/// (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles on one
+/// thread against the factorisation's `n^3/3` flops on all of them. Measured on the 2-core
+/// machine (docs/performance.md): a cold solve (no starting guess) breaks even near 2 000
+/// unknowns; in time stepping, started from the last solution, the README main job
+/// (792 unknowns) takes the same wall time as with direct solves and a quarter less CPU
+/// time. Below, factoring afresh costs no more.
+pub const REUSE_FROM_UNKNOWNS: usize = 700;
 
 /// GMRES iterations after which a configuration is factored afresh instead.
 pub const MAX_ITERATIONS: usize = 24;
@@ -84,6 +85,9 @@ pub struct FactoredReference {
     direct: Cholesky<f64, Dyn>,
     /// True once a solve needed more than [`REFRESH_AFTER`] iterations.
     stale: bool,
+    /// The last load solved for and its block solution `[f; xi]`: the next solve of the
+    /// same load starts from it (RK stages and steps change it little).
+    last: Option<(Vec<f64>, Vec<f64>)>,
     /// A matrix of the far field's size to assemble the next configuration's `M` into.
     spare: Option<Mat<f64>>,
 }
@@ -108,8 +112,20 @@ impl FactoredReference {
             far_body: parts.far_body,
             direct,
             stale: false,
+            last: None,
             spare: None,
         }))
+    }
+
+    /// `[f; xi]` at the reference for body velocities `xi`: `f = M_o^-1 Sigma_o xi =
+    /// L^-T Y xi`.
+    fn block_solution(&self, xi: &[f64]) -> Vec<f64> {
+        let y = &self.half;
+        let mut f = Mat::from_fn(y.nrows(), 1, |i, _| {
+            xi.iter().enumerate().map(|(k, x)| y[(i, k)] * x).sum()
+        });
+        self.far.half_solve_transpose_in_place(f.as_mut());
+        f.col_as_slice(0).iter().chain(xi).copied().collect()
     }
 
     /// Whether this reference can precondition `config`: the same spheres in the same
@@ -186,9 +202,11 @@ impl SequenceMobility {
         }
         if let Some(nearby) = &self.nearby {
             match nearby.solve(&self.reference, load) {
-                Some((xi, iterations)) => {
+                Some((x, iterations)) => {
                     self.iterations += iterations;
                     self.reference.stale |= iterations > REFRESH_AFTER;
+                    let xi = x[x.len() - load.len()..].to_vec();
+                    self.reference.last = Some((load.to_vec(), x));
                     return Ok(xi);
                 }
                 None => {
@@ -201,6 +219,8 @@ impl SequenceMobility {
             .reference
             .direct
             .solve(&DVector::from_column_slice(load));
+        let x = self.reference.block_solution(xi.as_slice());
+        self.reference.last = Some((load.to_vec(), x));
         Ok(xi.as_slice().to_vec())
     }
 
@@ -266,14 +286,20 @@ impl Nearby {
         })
     }
 
-    /// `xi` and the iterations spent, or `None` when GMRES did not converge within
-    /// [`MAX_ITERATIONS`].
+    /// The block solution `[f; xi]` and the iterations spent, started from the reference's
+    /// last solution when it was for the same load (to [`same_load`]); `None` when GMRES did not converge
+    /// within [`MAX_ITERATIONS`].
     fn solve(&self, reference: &FactoredReference, load: &[f64]) -> Option<(Vec<f64>, usize)> {
         let n_f = self.lower.nrows();
         let n_xi = load.len();
         let mut b = vec![0.0; n_f + n_xi];
         b[n_f..].copy_from_slice(load);
-        let mut x = vec![0.0; n_f + n_xi];
+        let mut x = match &reference.last {
+            Some((last_load, last)) if same_load(last_load, load) && last.len() == b.len() => {
+                last.clone()
+            }
+            _ => vec![0.0; n_f + n_xi],
+        };
         let apply = |v: &[f64], out: &mut [f64]| {
             let (f, xi) = v.split_at(n_f);
             let (out_f, out_xi) = out.split_at_mut(n_f);
@@ -319,8 +345,15 @@ impl Nearby {
             max_iterations: MAX_ITERATIONS,
         };
         let info = gmres(apply, precondition, &b, &mut x, &options).ok()?;
-        Some((x[n_f..].to_vec(), info.iterations))
+        Some((x, info.iterations))
     }
+}
+
+/// Whether two body loads are the same to 1e-9 of the largest component: the torques about
+/// moving body centres carry rounding that differs from one configuration to the next.
+fn same_load(a: &[f64], b: &[f64]) -> bool {
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-9 * scale)
 }
 
 #[cfg(test)]
@@ -410,6 +443,48 @@ mod tests {
                 next.iterations()
             );
         }
+    }
+
+    #[test]
+    fn a_repeated_load_starts_from_the_last_solution() {
+        // The same load again at the same configuration starts at its converged answer, so
+        // GMRES stops before its first iteration with the same velocities; at the next
+        // configuration the guess from the reference's direct solve saves iterations
+        // against a cold start.
+        let options = SdOptions::default();
+        let start = bodies(0.0, 0.0);
+        let moved = bodies(0.02, 0.05);
+        let reference = |solved: bool| {
+            let mut first = SequenceMobility::new(&start, &options, None)
+                .unwrap()
+                .unwrap();
+            if solved {
+                first.solve(&load()).unwrap();
+            }
+            first.into_reference()
+        };
+        let mut cold = SequenceMobility::new(&moved, &options, Some(reference(false)))
+            .unwrap()
+            .unwrap();
+        let xi = cold.solve(&load()).unwrap();
+        let cold_iterations = cold.iterations();
+        let again = cold.solve(&load()).unwrap();
+        assert_eq!(
+            cold.iterations(),
+            cold_iterations,
+            "no iteration for a solved load"
+        );
+        assert!(relative_error(&again, &xi) < 1e-9);
+        let mut warm = SequenceMobility::new(&moved, &options, Some(reference(true)))
+            .unwrap()
+            .unwrap();
+        let warm_xi = warm.solve(&load()).unwrap();
+        assert!(relative_error(&warm_xi, &direct(&moved, &options, &load())) < 1e-8);
+        assert!(
+            warm.iterations() < cold_iterations,
+            "{} iterations from the guess, {cold_iterations} cold",
+            warm.iterations()
+        );
     }
 
     #[test]

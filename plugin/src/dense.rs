@@ -10,6 +10,7 @@ use faer::linalg::triangular_solve::{
 };
 use faer::{get_global_parallelism, Conj, Mat, MatMut, Par};
 use nalgebra::SMatrix;
+use rayon::prelude::*;
 
 /// The Cholesky factor `L` of a symmetric positive definite matrix, `A = L L^T`, computed
 /// in place (faer, parallel); `A^-1` is applied by two triangular solves and never formed.
@@ -79,16 +80,44 @@ fn parallelism(n: usize) -> Par {
 }
 
 /// `y = A x` for a symmetric `A` of which only the lower triangle (diagonal included) is
-/// read, one pass over it: column `j` gives `y_j += A_jj x_j + sum_{i>j} A_ij x_i` and
-/// `y_i += A_ij x_j` for `i > j`.
+/// read: column `j` contributes `A[j.., j] x_j` to `y[j..]` and `A[j+1.., j] . x[j+1..]` to
+/// `y_j`, one pass over the triangle. From order [`PARALLEL_FROM`] the columns are split into
+/// one range per thread with equal shares of the triangle, each summing into its own `y`.
 pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
     let n = lower.nrows();
     assert!(
         x.len() == n && y.len() == n,
         "symmetric product: wrong length"
     );
-    y.iter_mut().for_each(|v| *v = 0.0);
-    for j in 0..n {
+    let threads = match n < PARALLEL_FROM {
+        true => 1,
+        false => rayon::current_num_threads().max(1),
+    };
+    if threads == 1 {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        add_lower_columns(lower, x, 0..n, y);
+        return;
+    }
+    // Column `j` holds `n - j` entries: the first `j` columns hold `n^2 - (n - j)^2` of them
+    // (times a half), so the k-th of `t` equal shares starts at `n (1 - sqrt(1 - k/t))`.
+    let start = |k: usize| (n as f64 * (1.0 - (1.0 - k as f64 / threads as f64).sqrt())) as usize;
+    let partial: Vec<Vec<f64>> = (0..threads)
+        .into_par_iter()
+        .map(|k| {
+            let mut part = vec![0.0; n];
+            add_lower_columns(lower, x, start(k)..start(k + 1).min(n), &mut part);
+            part
+        })
+        .collect();
+    y.iter_mut()
+        .enumerate()
+        .for_each(|(i, v)| *v = partial.iter().map(|p| p[i]).sum());
+}
+
+/// Adds the products of the lower-triangle columns `columns` of a symmetric matrix with `x`
+/// to `y` (see [`symmetric_lower_times`]).
+fn add_lower_columns(lower: &Mat<f64>, x: &[f64], columns: std::ops::Range<usize>, y: &mut [f64]) {
+    for j in columns {
         let column = &lower.col_as_slice(j)[j..];
         let (xj, below) = (x[j], &x[j + 1..]);
         let (yj, y_below) = y[j..].split_first_mut().expect("j < n");
@@ -155,15 +184,21 @@ mod tests {
 
     #[test]
     fn symmetric_product_from_the_lower_triangle_is_the_full_product() {
-        let n = 9;
-        let full = Mat::<f64>::from_fn(n, n, |i, j| ((i.min(j) * 5 + i.max(j)) as f64).cos());
-        let lower = Mat::<f64>::from_fn(n, n, |i, j| if i >= j { full[(i, j)] } else { 7.0 });
-        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
-        let mut y = vec![1.0; n];
-        symmetric_lower_times(&lower, &x, &mut y);
-        for (i, yi) in y.iter().enumerate() {
-            let exact: f64 = (0..n).map(|j| full[(i, j)] * x[j]).sum();
-            assert!((yi - exact).abs() < 1e-13, "row {i}: {yi} vs {exact}");
+        // One thread below PARALLEL_FROM, the column ranges of every thread above; the
+        // strict upper triangle (7) is never read. Sums of n terms of size 1: 1e-12.
+        for n in [9, PARALLEL_FROM + 89] {
+            let full = Mat::<f64>::from_fn(n, n, |i, j| ((i.min(j) * 5 + i.max(j)) as f64).cos());
+            let lower = Mat::<f64>::from_fn(n, n, |i, j| if i >= j { full[(i, j)] } else { 7.0 });
+            let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+            let mut y = vec![1.0; n];
+            symmetric_lower_times(&lower, &x, &mut y);
+            for (i, yi) in y.iter().enumerate() {
+                let exact: f64 = (0..n).map(|j| full[(i, j)] * x[j]).sum();
+                assert!(
+                    (yi - exact).abs() < 1e-12,
+                    "n = {n}, row {i}: {yi} vs {exact}"
+                );
+            }
         }
     }
 

@@ -29,7 +29,9 @@
 //! residual [`GMRES_TOLERANCE`] of the block system, so the body velocities are the direct
 //! solve's to about that. When GMRES needs more than [`MAX_ITERATIONS`] (the configuration
 //! has moved too far from the reference), the configuration is factored afresh and becomes
-//! the reference; when it needed more than [`REFRESH_AFTER`], the next configuration is.
+//! the reference; when it needed more than [`REFRESH_AFTER`], the next configuration is. A
+//! solve of the same load as the last one (the bodies' weights and torques) starts from
+//! the last block solution, which the small move changes little.
 
 use super::far_field::FarField;
 use super::iterative::GMRES_TOLERANCE;
@@ -45,8 +47,8 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 /// Scenes whose far field has at least this many unknowns `n` (spheres times 6 for F/T
 /// models, 11 for F/T/S) are solved with a reused factorisation by time stepping
-/// (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles on one
-/// thread against the factorisation's `n^3/3` flops on all of them. Measured on the 2-core
+/// (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles against
+/// the factorisation's `n^3/3` flops. Measured on the 2-core
 /// machine (docs/performance.md): a cold solve (no starting guess) breaks even near 2 000
 /// unknowns; in time stepping, started from the last solution, the README main job
 /// (792 unknowns) takes the same wall time as with direct solves and a quarter less CPU

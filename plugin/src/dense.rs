@@ -81,7 +81,7 @@ fn parallelism(n: usize) -> Par {
 
 /// `y = A x` for a symmetric `A` of which only the lower triangle (diagonal included) is
 /// read: column `j` contributes `A[j.., j] x_j` to `y[j..]` and `A[j+1.., j] . x[j+1..]` to
-/// `y_j`, one pass over the triangle. From order [`PARALLEL_FROM`] the columns are split into
+/// `y_j`, one pass over the triangle. From order 512 the columns are split into
 /// one range per thread with equal shares of the triangle, each summing into its own `y`.
 pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
     let n = lower.nrows();

@@ -35,7 +35,10 @@
 
 use super::far_field::FarField;
 use super::iterative::GMRES_TOLERANCE;
-use super::system::{free_space_near_field, projected_near_field, SdError, SdOptions};
+use super::system::{
+    dense_peak_bytes, free_space_near_field, projected_near_field, SdError, SdOptions,
+    MAX_DENSE_BYTES,
+};
 use super::{Boundary, StokesianSystem};
 use crate::dense::symmetric_lower_times;
 use crate::geometry::Configuration;
@@ -161,13 +164,19 @@ pub struct SequenceMobility {
 impl SequenceMobility {
     /// The mobility of `config` with `previous` as reference when it serves; factored
     /// afresh otherwise. `Ok(None)` for a model or boundary that has no reusable
-    /// factorisation (the multipole rung, a periodic cell).
+    /// factorisation (the multipole rung, a periodic cell) and for a scene whose two
+    /// matrices (the reference's factor and its own) would pass [`MAX_DENSE_BYTES`].
     pub fn new(
         config: &Configuration,
         options: &SdOptions,
         previous: Option<FactoredReference>,
     ) -> Result<Option<Self>, SdError> {
         if options.boundary != Boundary::Free || options.model.multipole_order().is_some() {
+            return Ok(None);
+        }
+        // The reference's factor and the new configuration's matrix are held together.
+        let peak = dense_peak_bytes(options.model, config.len(), config.n_bodies());
+        if 2 * peak > MAX_DENSE_BYTES {
             return Ok(None);
         }
         if let Some(mut reference) = previous.filter(|r| r.serves(config, options)) {
@@ -548,6 +557,17 @@ mod tests {
             .unwrap()
             .unwrap();
         assert_eq!(m.factorisations(), 1);
+        // A scene whose two matrices would pass the dense memory limit (one alone would
+        // not): 2 200 spheres of sd-fts, 4.7 GB a matrix against 8 GiB. Refused before any
+        // allocation, so the direct solve takes it.
+        let lattice: Vec<Vector3<f64>> = (0..2200)
+            .map(|k| Vector3::new((k % 13) as f64, ((k / 13) % 13) as f64, (k / 169) as f64) * 2.5)
+            .collect();
+        let large = Configuration::new(lattice, &[0; 2200]).unwrap();
+        assert!(dense_peak_bytes(options.model, 2200, 1) <= MAX_DENSE_BYTES);
+        assert!(SequenceMobility::new(&large, &options, None)
+            .unwrap()
+            .is_none());
         // The multipole rung has no reusable factorisation.
         let multipole = SdOptions {
             model: Model::MpL2,

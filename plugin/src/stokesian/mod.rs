@@ -37,9 +37,7 @@ pub use near_field::{
     near_field_corrections_at, pair_correction, pair_correction_direct, NearFieldOptions,
     PairCorrection, PairEvaluation, PairFarField, FTS_CUTOFF, FT_CUTOFF,
 };
-pub use reused_factorisation::{
-    FactoredReference, SequenceMobility, MAX_ITERATIONS, REFRESH_AFTER, REUSE_FROM_UNKNOWNS,
-};
+pub use reused_factorisation::{FactoredReference, SequenceMobility, REUSE_FROM_UNKNOWNS};
 pub use system::{
     dense_peak_bytes, SdError, SdOptions, SphereLoads, StokesianSystem, MAX_DENSE_BYTES,
 };

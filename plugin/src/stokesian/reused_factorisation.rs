@@ -517,15 +517,21 @@ mod tests {
             .unwrap();
         let xi = next.solve(&load()).unwrap();
         assert!(relative_error(&xi, &direct(&far, &options, &load())) < 1e-8);
-        let refreshed = next.factorisations() == 1 || next.iterations() > REFRESH_AFTER;
-        assert!(refreshed, "{} iterations", next.iterations());
+        let refactored = next.factorisations() == 1;
+        let stale = next.reference.stale;
+        assert!(
+            refactored || stale,
+            "{} iterations, neither refactored nor stale",
+            next.iterations()
+        );
+        assert_eq!(stale, !refactored && next.iterations() > REFRESH_AFTER);
+        // The same configuration again: a stale reference is factored afresh, a refactored
+        // one (this configuration's own) serves without a factorisation.
         let after = SequenceMobility::new(&far, &options, Some(next.into_reference()))
             .unwrap()
             .unwrap();
-        assert!(
-            after.factorisations() == 1 || after.nearby.is_some(),
-            "a stale reference is not used again"
-        );
+        assert_eq!(after.factorisations(), usize::from(stale));
+        assert_eq!(after.nearby.is_some(), !stale);
     }
 
     #[test]

@@ -1,6 +1,8 @@
 //! Dense kernels: the in-place Cholesky factorisation of the large far-field matrices
 //! (faer), and small kernels for the per-pair work of the near field, where a general
-//! library's set-up cost exceeds the arithmetic (a 22x22 inverse is about 5 000 flops).
+//! library's set-up cost exceeds the arithmetic (a 22x22 inverse is about 5 000 flops),
+//! and the SIMD products of the reused factorisation's iterations (symmetric matrix times
+//! vector from the lower triangle, dot product).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
@@ -115,18 +117,92 @@ pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
 }
 
 /// Adds the products of the lower-triangle columns `columns` of a symmetric matrix with `x`
-/// to `y` (see [`symmetric_lower_times`]).
+/// to `y` (see [`symmetric_lower_times`]), compiled for the widest SIMD instructions the
+/// processor has (pulp's run-time dispatch, as faer's own kernels).
 fn add_lower_columns(lower: &Mat<f64>, x: &[f64], columns: std::ops::Range<usize>, y: &mut [f64]) {
-    for j in columns {
-        let column = &lower.col_as_slice(j)[j..];
-        let (xj, below) = (x[j], &x[j + 1..]);
-        let (yj, y_below) = y[j..].split_first_mut().expect("j < n");
-        let mut dot = column[0] * xj;
-        for ((a, xi), yi) in column[1..].iter().zip(below).zip(y_below) {
-            dot += a * xi;
-            *yi += a * xj;
+    pulp::Arch::new().dispatch(LowerColumns {
+        lower,
+        x,
+        columns,
+        y,
+    });
+}
+
+/// The arguments of [`add_lower_columns`], run under the dispatched instruction set.
+struct LowerColumns<'a> {
+    lower: &'a Mat<f64>,
+    x: &'a [f64],
+    columns: std::ops::Range<usize>,
+    y: &'a mut [f64],
+}
+
+impl pulp::WithSimd for LowerColumns<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let Self {
+            lower,
+            x,
+            columns,
+            y,
+        } = self;
+        for j in columns {
+            let column = &lower.col_as_slice(j)[j..];
+            let (yj, y_below) = y[j..].split_first_mut().expect("j < n");
+            *yj += column[0] * x[j] + dot_and_axpy(simd, &column[1..], &x[j + 1..], x[j], y_below);
         }
-        *yj += dot;
+    }
+}
+
+/// `y += s a` and returns `a . x`, in one pass over `a`: SIMD vectors of the dispatched
+/// width, the dot product in two interleaved partial sums (a single sum is a chain of
+/// dependent additions).
+#[inline(always)]
+fn dot_and_axpy<S: pulp::Simd>(simd: S, a: &[f64], x: &[f64], s: f64, y: &mut [f64]) -> f64 {
+    assert!(
+        x.len() == a.len() && y.len() == a.len(),
+        "dot_and_axpy: wrong length"
+    );
+    let (a_head, a_tail) = S::as_simd_f64s(a);
+    let (x_head, x_tail) = S::as_simd_f64s(x);
+    let (y_head, y_tail) = S::as_mut_simd_f64s(y);
+    let scale = simd.splat_f64s(s);
+    let mut sums = [simd.splat_f64s(0.0); 2];
+    for (k, ((a, x), y)) in a_head.iter().zip(x_head).zip(y_head.iter_mut()).enumerate() {
+        sums[k % 2] = simd.mul_add_e_f64s(*a, *x, sums[k % 2]);
+        *y = simd.mul_add_e_f64s(*a, scale, *y);
+    }
+    let mut dot = simd.reduce_sum_f64s(simd.add_f64s(sums[0], sums[1]));
+    for ((a, x), y) in a_tail.iter().zip(x_tail).zip(y_tail) {
+        dot += a * x;
+        *y += a * s;
+    }
+    dot
+}
+
+/// `a . b` (equal lengths), vectorised as [`dot_and_axpy`].
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "dot: wrong length");
+    pulp::Arch::new().dispatch(Dot(a, b))
+}
+
+/// The arguments of [`dot`], run under the dispatched instruction set.
+struct Dot<'a>(&'a [f64], &'a [f64]);
+
+impl pulp::WithSimd for Dot<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
+        let (a_head, a_tail) = S::as_simd_f64s(self.0);
+        let (b_head, b_tail) = S::as_simd_f64s(self.1);
+        let mut sums = [simd.splat_f64s(0.0); 2];
+        for (k, (a, b)) in a_head.iter().zip(b_head).enumerate() {
+            sums[k % 2] = simd.mul_add_e_f64s(*a, *b, sums[k % 2]);
+        }
+        let tail: f64 = a_tail.iter().zip(b_tail).map(|(a, b)| a * b).sum();
+        simd.reduce_sum_f64s(simd.add_f64s(sums[0], sums[1])) + tail
     }
 }
 
@@ -199,6 +275,18 @@ mod tests {
                     "n = {n}, row {i}: {yi} vs {exact}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn dot_product_of_every_length_is_the_exact_sum() {
+        // Small integers: every partial sum is exact, so any lost or doubled element of
+        // the SIMD head or the tail shows as a wrong integer.
+        for n in 0..40 {
+            let a: Vec<f64> = (0..n).map(|i| (i % 7) as f64 - 3.0).collect();
+            let b: Vec<f64> = (0..n).map(|i| (i * 5 % 11) as f64).collect();
+            let exact: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert_eq!(dot(&a, &b), exact, "n = {n}");
         }
     }
 

@@ -40,7 +40,7 @@ use super::system::{
     MAX_DENSE_BYTES,
 };
 use super::{Boundary, StokesianSystem};
-use crate::dense::symmetric_lower_times;
+use crate::dense::{dot, symmetric_lower_times};
 use crate::geometry::Configuration;
 use crate::mobility::assemble_lower_into;
 use crate::periodic::{gmres, GmresOptions};
@@ -333,12 +333,7 @@ impl Nearby {
             reference.far.half_solve_in_place(z.as_mut());
             let y = &reference.half;
             let rhs = DVector::from_fn(n_xi, |k, _| {
-                r_xi[k]
-                    - y.col_as_slice(k)
-                        .iter()
-                        .zip(z.col_as_slice(0))
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>()
+                r_xi[k] - dot(y.col_as_slice(k), z.col_as_slice(0))
             });
             let xi = self.schur.solve(&rhs);
             for (k, &xk) in xi.iter().enumerate() {

@@ -181,7 +181,8 @@ fn dot_and_axpy<S: pulp::Simd>(simd: S, a: &[f64], x: &[f64], s: f64, y: &mut [f
     dot
 }
 
-/// `a . b` (equal lengths), vectorised as [`dot_and_axpy`].
+/// `a . b` (equal lengths) on SIMD vectors of the dispatched width, in two interleaved
+/// partial sums.
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len(), "dot: wrong length");
     pulp::Arch::new().dispatch(Dot(a, b))

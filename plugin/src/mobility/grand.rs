@@ -59,32 +59,37 @@ pub fn assemble_lower_into(positions: &[Vector3<f64>], truncation: Truncation, o
 }
 
 /// Block-column-parallel fill of the lower triangle for `D` unknowns per sphere (`D = 6` or
-/// `11`): block column `j` holds the self block and `M_ij = pair(x_i - x_j)` for `i > j`.
-/// The F/T block is the top-left `D x D` corner of the F/T/S block.
+/// `11`): block column `j` holds the self block and `M_ij = pair(x_i - x_j)` for `i > j`,
+/// each pair block written straight into the `D` columns as it is evaluated. The F/T block
+/// is the top-left `D x D` corner of the F/T/S block.
 fn fill_lower_blocks<const D: usize>(positions: &[Vector3<f64>], out: &mut Mat<f64>) {
     let self_block: SMatrix<f64, D, D> = self_mobility_fts().fixed_view::<D, D>(0, 0).into_owned();
     out.as_mut()
         .par_col_chunks_mut(D)
         .enumerate()
-        .for_each(|(j, mut columns)| {
-            let mut full = BlockFts::zeros();
-            let pairs: Vec<SMatrix<f64, D, D>> = positions[j + 1..]
-                .iter()
-                .map(|x| {
-                    write_pair_fts(&(x - positions[j]), &mut full);
-                    full.fixed_view::<D, D>(0, 0).into_owned()
+        .for_each(|(j, mut block_column)| {
+            let mut columns: Vec<&mut [f64]> = block_column
+                .as_mut()
+                .col_iter_mut()
+                .map(|col| {
+                    col.try_as_col_major_mut()
+                        .expect("faer matrices are column-major")
+                        .as_slice_mut()
                 })
                 .collect();
-            for c in 0..D {
-                let col = columns
-                    .as_mut()
-                    .col_mut(c)
-                    .try_as_col_major_mut()
-                    .expect("faer matrices are column-major")
-                    .as_slice_mut();
+            let mut full = BlockFts::zeros();
+            for (c, col) in columns.iter_mut().enumerate() {
                 col[j * D..(j + 1) * D].copy_from_slice(self_block.column(c).as_slice());
-                for (block, dst) in pairs.iter().zip(col[(j + 1) * D..].chunks_exact_mut(D)) {
-                    dst.copy_from_slice(block.column(c).as_slice());
+            }
+            for (i, x) in positions.iter().enumerate().skip(j + 1) {
+                write_pair_fts(&(x - positions[j]), &mut full);
+                for (c, col) in columns.iter_mut().enumerate() {
+                    let block: &mut [f64; D] = (&mut col[i * D..(i + 1) * D])
+                        .try_into()
+                        .expect("a block of D rows");
+                    for (r, v) in block.iter_mut().enumerate() {
+                        *v = full[(r, c)];
+                    }
                 }
             }
         });

@@ -15,7 +15,7 @@ mod common;
 use common::best_of;
 
 use easd::dynamics::{
-    advance, AdvanceOptions, BodyCoupling, Integrator, OnContact, Scene, TrimerScene,
+    advance, AdvanceOptions, AdvanceReport, BodyCoupling, Integrator, OnContact, Scene, TrimerScene,
 };
 use easd::generate::{dlca, DlcaOptions};
 use easd::geometry::Configuration;
@@ -35,15 +35,9 @@ fn main() {
     println!("| case | steps | time | per step |\n|---|---|---|---|");
     let one = Scene::from_configuration(&Configuration::single_body(body.clone()).expect("valid"))
         .expect("scene");
-    let setup = best_of(repeats, || {
-        let mut s = one.clone();
-        advance(&mut s, 0.0, &rk4).expect("advance")
-    });
+    let (setup, _) = timed_advance(repeats, &one, 0.0, &rk4);
     let steps = 1000;
-    let t = best_of(repeats, || {
-        let mut s = one.clone();
-        advance(&mut s, steps as f64 * rk4.dt, &rk4).expect("advance")
-    });
+    let (t, _) = timed_advance(repeats, &one, steps as f64 * rk4.dt, &rk4);
     let rung1_step = (t - setup) / steps as f64;
     println!(
         "| DLCA-128 settling, RK4, rung 1 (one SD evaluation: {:.1} ms) | {steps} | {t:.3} s | {:.1} us |",
@@ -61,10 +55,7 @@ fn main() {
         ..rk4
     };
     let steps = 3;
-    let t = best_of(repeats.min(2), || {
-        let mut s = two.clone();
-        advance(&mut s, steps as f64 * rk4.dt, &dense).expect("advance")
-    });
+    let (t, _) = timed_advance(repeats.min(2), &two, steps as f64 * rk4.dt, &dense);
     println!(
         "| DLCA-128 settling, RK4, full SD each evaluation (+ far tracer) | {steps} | {t:.3} s | {:.1} ms ({:.0}x rung 1) |",
         1e3 * t / steps as f64,
@@ -82,12 +73,7 @@ fn main() {
         }
         .build()
         .expect("scene");
-        let mut report = None;
-        let t = best_of(repeats, || {
-            let mut s = scene.clone();
-            report = Some(advance(&mut s, 40.0, &stop).expect("advance"));
-        });
-        let r = report.expect("ran");
+        let (t, r) = timed_advance(repeats, &scene, 40.0, &stop);
         println!(
             "| two trimers, dx = {dx}, RK4 dt 0.1 to contact or t = 40 ({} evaluations) | {} | {:.3} s | {:.3} ms |",
             r.evaluations,
@@ -97,6 +83,22 @@ fn main() {
         );
     }
     reused_factorisation(repeats);
+}
+
+/// The best wall time of `repeats` advances of a copy of `scene` by `duration`, and the
+/// last one's report.
+fn timed_advance(
+    repeats: usize,
+    scene: &Scene,
+    duration: f64,
+    options: &AdvanceOptions,
+) -> (f64, AdvanceReport) {
+    let mut report = None;
+    let t = best_of(repeats, || {
+        let mut s = scene.clone();
+        report = Some(advance(&mut s, duration, options).expect("advance"));
+    });
+    (t, report.expect("ran at least once"))
 }
 
 /// Four DLCA-64 aggregates a radius apart (one near group), settling by RK4 with the
@@ -124,12 +126,7 @@ fn reused_factorisation(repeats: usize) {
             .body_resistance();
         resistance.cholesky().expect("SPD").solve(&load)
     });
-    let mut report = None;
-    let t = best_of(repeats.min(2), || {
-        let mut s = scene.clone();
-        report = Some(advance(&mut s, 1.0, &options).expect("advance"));
-    });
-    let r = report.expect("ran");
+    let (t, r) = timed_advance(repeats.min(2), &scene, 1.0, &options);
     println!(
         "| 4 x DLCA-64 (256 spheres, one near group), RK4 dt 0.25 to t = 1 ({} evaluations, {} factorisations, {} GMRES iterations) | {} | {t:.3} s | {:.1} ms per evaluation, one direct solve {:.1} ms |",
         r.evaluations,

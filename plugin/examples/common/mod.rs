@@ -2,6 +2,7 @@
 
 #![allow(dead_code)]
 
+use easd::characterize::collision_radius;
 use easd::generate::{dlca, DlcaOptions};
 use easd_protocol::{EntryKind, WireEntry};
 use nalgebra::Vector3;
@@ -32,10 +33,8 @@ pub fn centred_dlca(sizes: &[usize], seed: u64) -> (Vec<Vec<Vector3<f64>>>, f64)
         .collect();
     let radius = shapes
         .iter()
-        .flatten()
-        .map(|p| p.norm())
-        .fold(0.0, f64::max)
-        + 1.0;
+        .map(|shape| collision_radius(shape))
+        .fold(0.0, f64::max);
     (shapes, radius)
 }
 

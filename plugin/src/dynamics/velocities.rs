@@ -622,10 +622,7 @@ mod tests {
         let shapes: Vec<Vec<Vector3<f64>>> = (0..4)
             .map(|k| crate::generate::dlca(SIZE, 11 + k, &Default::default()).unwrap())
             .collect();
-        let radius = |shape: &[Vector3<f64>]| {
-            let c = shape.iter().sum::<Vector3<f64>>() / shape.len() as f64;
-            shape.iter().map(|p| (p - c).norm()).fold(0.0, f64::max) + 1.0
-        };
+        let radius = |shape: &[Vector3<f64>]| crate::characterize::collision_radius(shape);
         let spacing = 2.0 * shapes.iter().map(|s| radius(s)).fold(0.0, f64::max) + 1.0;
         let mut positions = Vec::new();
         let mut labels = Vec::new();

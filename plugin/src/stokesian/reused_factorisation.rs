@@ -125,12 +125,24 @@ impl FactoredReference {
     /// `[f; xi]` at the reference for body velocities `xi`: `f = M_o^-1 Sigma_o xi =
     /// L^-T Y xi`.
     fn block_solution(&self, xi: &[f64]) -> Vec<f64> {
-        let y = &self.half;
-        let mut f = Mat::from_fn(y.nrows(), 1, |i, _| {
-            xi.iter().enumerate().map(|(k, x)| y[(i, k)] * x).sum()
-        });
-        self.far.half_solve_transpose_in_place(f.as_mut());
+        let mut f = Mat::zeros(self.half.nrows(), 1);
+        self.sphere_forces_in_place(&mut f, xi);
         f.col_as_slice(0).iter().chain(xi).copied().collect()
+    }
+
+    /// Overwrites the column `z` with `L^-T (z + Y xi)`, the sphere forces of the block
+    /// solution (`z = 0`) and of the preconditioner (`z = L^-1 r_f`).
+    fn sphere_forces_in_place(&self, z: &mut Mat<f64>, xi: &[f64]) {
+        for (k, &xk) in xi.iter().enumerate() {
+            for (zi, yi) in z
+                .col_as_slice_mut(0)
+                .iter_mut()
+                .zip(self.half.col_as_slice(k))
+            {
+                *zi += yi * xk;
+            }
+        }
+        self.far.half_solve_transpose_in_place(z.as_mut());
     }
 
     /// Whether this reference can precondition `config`: the same spheres in the same
@@ -336,12 +348,7 @@ impl Nearby {
                 r_xi[k] - dot(y.col_as_slice(k), z.col_as_slice(0))
             });
             let xi = self.schur.solve(&rhs);
-            for (k, &xk) in xi.iter().enumerate() {
-                for (zi, yi) in z.col_as_slice_mut(0).iter_mut().zip(y.col_as_slice(k)) {
-                    *zi += yi * xk;
-                }
-            }
-            reference.far.half_solve_transpose_in_place(z.as_mut());
+            reference.sphere_forces_in_place(&mut z, xi.as_slice());
             out[..n_f].copy_from_slice(z.col_as_slice(0));
             out[n_f..].copy_from_slice(xi.as_slice());
         };

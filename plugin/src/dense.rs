@@ -10,7 +10,7 @@ use faer::linalg::cholesky::llt::solve::solve_in_place_with_conj;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
-use faer::{get_global_parallelism, Conj, Mat, MatMut, Par};
+use faer::{get_global_parallelism, Conj, Mat, MatMut, MatRef, Par};
 use nalgebra::SMatrix;
 use rayon::prelude::*;
 
@@ -82,44 +82,74 @@ fn parallelism(n: usize) -> Par {
 }
 
 /// `y = A x` for a symmetric `A` of which only the lower triangle (diagonal included) is
-/// read: column `j` contributes `A[j.., j] x_j` to `y[j..]` and `A[j+1.., j] . x[j+1..]` to
-/// `y_j`, one pass over the triangle. From order 512 the columns are split into
-/// one range per thread with equal shares of the triangle, each summing into its own `y`.
+/// read ([`symmetric_lower_times_columns`] with one column).
 pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
     let n = lower.nrows();
     assert!(
         x.len() == n && y.len() == n,
         "symmetric product: wrong length"
     );
+    symmetric_lower_times_columns(
+        lower,
+        MatRef::from_column_major_slice(x, n, 1),
+        MatMut::from_column_major_slice_mut(y, n, 1),
+    );
+}
+
+/// `Y = A X` for a symmetric `A` of which only the lower triangle (diagonal included) is
+/// read: column `j` contributes `A[j.., j] X[j, c]` to `Y[j.., c]` and
+/// `A[j+1.., j] . X[j+1.., c]` to `Y[j, c]`, one pass over the triangle for all columns of
+/// `X`: column pairs times six right-hand sides in registers (`column_pair`). From order 512
+/// the matrix columns are split into one range per thread with equal shares of the
+/// triangle, each summing into its own `Y`.
+pub fn symmetric_lower_times_columns(lower: &Mat<f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
+    let n = lower.nrows();
+    assert!(
+        x.nrows() == n && y.nrows() == n && x.ncols() == y.ncols(),
+        "symmetric product: wrong shape"
+    );
     let threads = match n < PARALLEL_FROM {
         true => 1,
         false => rayon::current_num_threads().max(1),
     };
-    if threads == 1 {
-        y.iter_mut().for_each(|v| *v = 0.0);
-        add_lower_columns(lower, x, 0..n, y);
-        return;
+    let x = x.to_owned();
+    let columns = x.ncols();
+    let partial: Vec<Vec<f64>> = if threads == 1 {
+        let mut part = vec![0.0; n * columns];
+        add_lower_columns(lower, &x, 0..n, &mut part);
+        vec![part]
+    } else {
+        // Column `j` holds `n - j` entries: the first `j` columns hold `n^2 - (n - j)^2` of
+        // them (times a half), so the k-th of `t` equal shares starts at
+        // `n (1 - sqrt(1 - k/t))`.
+        let start =
+            |k: usize| (n as f64 * (1.0 - (1.0 - k as f64 / threads as f64).sqrt())) as usize;
+        (0..threads)
+            .into_par_iter()
+            .map(|k| {
+                let mut part = vec![0.0; n * columns];
+                add_lower_columns(lower, &x, start(k)..start(k + 1).min(n), &mut part);
+                part
+            })
+            .collect()
+    };
+    for c in 0..columns {
+        for (i, out) in y.as_mut().col_mut(c).iter_mut().enumerate() {
+            *out = partial.iter().map(|p| p[c * n + i]).sum();
+        }
     }
-    // Column `j` holds `n - j` entries: the first `j` columns hold `n^2 - (n - j)^2` of them
-    // (times a half), so the k-th of `t` equal shares starts at `n (1 - sqrt(1 - k/t))`.
-    let start = |k: usize| (n as f64 * (1.0 - (1.0 - k as f64 / threads as f64).sqrt())) as usize;
-    let partial: Vec<Vec<f64>> = (0..threads)
-        .into_par_iter()
-        .map(|k| {
-            let mut part = vec![0.0; n];
-            add_lower_columns(lower, x, start(k)..start(k + 1).min(n), &mut part);
-            part
-        })
-        .collect();
-    y.iter_mut()
-        .enumerate()
-        .for_each(|(i, v)| *v = partial.iter().map(|p| p[i]).sum());
 }
 
 /// Adds the products of the lower-triangle columns `columns` of a symmetric matrix with `x`
-/// to `y` (see [`symmetric_lower_times`]), compiled for the widest SIMD instructions the
-/// processor has (pulp's run-time dispatch, as faer's own kernels).
-fn add_lower_columns(lower: &Mat<f64>, x: &[f64], columns: std::ops::Range<usize>, y: &mut [f64]) {
+/// to `y` (column-major, `x`'s shape; see [`symmetric_lower_times_columns`]), compiled for
+/// the widest SIMD instructions the processor has (pulp's run-time dispatch, as faer's own
+/// kernels).
+fn add_lower_columns(
+    lower: &Mat<f64>,
+    x: &Mat<f64>,
+    columns: std::ops::Range<usize>,
+    y: &mut [f64],
+) {
     pulp::Arch::new().dispatch(LowerColumns {
         lower,
         x,
@@ -131,10 +161,15 @@ fn add_lower_columns(lower: &Mat<f64>, x: &[f64], columns: std::ops::Range<usize
 /// The arguments of [`add_lower_columns`], run under the dispatched instruction set.
 struct LowerColumns<'a> {
     lower: &'a Mat<f64>,
-    x: &'a [f64],
+    x: &'a Mat<f64>,
     columns: std::ops::Range<usize>,
     y: &'a mut [f64],
 }
+
+/// Right-hand sides carried through one pass over a pair of matrix columns
+/// ([`column_pair`]): with the `2 x 6` dot-product accumulators, two matrix vectors, one `x`
+/// and one `y` vector they fill the sixteen AVX2 registers.
+const RHS_BLOCK: usize = 6;
 
 impl pulp::WithSimd for LowerColumns<'_> {
     type Output = ();
@@ -147,11 +182,97 @@ impl pulp::WithSimd for LowerColumns<'_> {
             columns,
             y,
         } = self;
-        for j in columns {
-            let column = &lower.col_as_slice(j)[j..];
-            let (yj, y_below) = y[j..].split_first_mut().expect("j < n");
-            *yj += column[0] * x[j] + dot_and_axpy(simd, &column[1..], &x[j + 1..], x[j], y_below);
+        let n = lower.nrows();
+        let mut ys: Vec<&mut [f64]> = y.chunks_exact_mut(n).collect();
+        let mut first = 0;
+        while first + RHS_BLOCK <= x.ncols() {
+            let xs: [&[f64]; RHS_BLOCK] = std::array::from_fn(|c| x.col_as_slice(first + c));
+            let block: &mut [&mut [f64]; RHS_BLOCK] = (&mut ys[first..first + RHS_BLOCK])
+                .try_into()
+                .expect("RHS_BLOCK columns");
+            let mut j = columns.start;
+            while j + 2 <= columns.end {
+                column_pair(simd, lower, j, &xs, block);
+                j += 2;
+            }
+            if j < columns.end {
+                for (x, y) in xs.iter().zip(block.iter_mut()) {
+                    single_column(simd, lower, j, x, y);
+                }
+            }
+            first += RHS_BLOCK;
         }
+        for (c, y) in ys.iter_mut().enumerate().skip(first) {
+            for j in columns.clone() {
+                single_column(simd, lower, j, x.col_as_slice(c), y);
+            }
+        }
+    }
+}
+
+/// Column `j` of the lower triangle times one right-hand side: `y[j..] += A[j.., j] x_j`,
+/// `y_j += A[j+1.., j] . x[j+1..]`.
+#[inline(always)]
+fn single_column<S: pulp::Simd>(simd: S, lower: &Mat<f64>, j: usize, x: &[f64], y: &mut [f64]) {
+    let column = &lower.col_as_slice(j)[j..];
+    let (yj, y_below) = y[j..].split_first_mut().expect("j < n");
+    *yj += column[0] * x[j] + dot_and_axpy(simd, &column[1..], &x[j + 1..], x[j], y_below);
+}
+
+/// Columns `j` and `j + 1` of the lower triangle times [`RHS_BLOCK`] right-hand sides in
+/// one pass over their rows: each matrix vector is loaded once for twelve multiply-adds.
+#[inline(always)]
+fn column_pair<S: pulp::Simd>(
+    simd: S,
+    lower: &Mat<f64>,
+    j: usize,
+    xs: &[&[f64]; RHS_BLOCK],
+    ys: &mut [&mut [f64]; RHS_BLOCK],
+) {
+    let first = lower.col_as_slice(j);
+    let second = lower.col_as_slice(j + 1);
+    // The 2 x 2 diagonal block, then rows j + 2 .. of both columns.
+    let (d0, off, d1) = (first[j], first[j + 1], second[j + 1]);
+    for (x, y) in xs.iter().zip(ys.iter_mut()) {
+        y[j] += d0 * x[j] + off * x[j + 1];
+        y[j + 1] += off * x[j] + d1 * x[j + 1];
+    }
+    let start = j + 2;
+    let (a0, a1) = (&first[start..], &second[start..]);
+    let (a0_head, a0_tail) = S::as_simd_f64s(a0);
+    let (a1_head, a1_tail) = S::as_simd_f64s(a1);
+    let head = a0.len() - a0_tail.len();
+    let b0: [S::f64s; RHS_BLOCK] = std::array::from_fn(|c| simd.splat_f64s(xs[c][j]));
+    let b1: [S::f64s; RHS_BLOCK] = std::array::from_fn(|c| simd.splat_f64s(xs[c][j + 1]));
+    let x_heads: [&[S::f64s]; RHS_BLOCK] =
+        std::array::from_fn(|c| S::as_simd_f64s(&xs[c][start..start + head]).0);
+    let y_heads = ys
+        .each_mut()
+        .map(|y| S::as_mut_simd_f64s(&mut y[start..start + head]).0);
+    let mut acc0 = [simd.splat_f64s(0.0); RHS_BLOCK];
+    let mut acc1 = [simd.splat_f64s(0.0); RHS_BLOCK];
+    for (k, (&v0, &v1)) in a0_head.iter().zip(a1_head).enumerate() {
+        for c in 0..RHS_BLOCK {
+            let xv = x_heads[c][k];
+            let yv = &mut y_heads[c][k];
+            *yv = simd.mul_add_e_f64s(v0, b0[c], simd.mul_add_e_f64s(v1, b1[c], *yv));
+            acc0[c] = simd.mul_add_e_f64s(v0, xv, acc0[c]);
+            acc1[c] = simd.mul_add_e_f64s(v1, xv, acc1[c]);
+        }
+    }
+    for c in 0..RHS_BLOCK {
+        let (x, y) = (xs[c], &mut *ys[c]);
+        let (x0, x1) = (x[j], x[j + 1]);
+        let mut dot0 = simd.reduce_sum_f64s(acc0[c]);
+        let mut dot1 = simd.reduce_sum_f64s(acc1[c]);
+        for (t, (&m0, &m1)) in a0_tail.iter().zip(a1_tail).enumerate() {
+            let i = start + head + t;
+            y[i] += m0 * x0 + m1 * x1;
+            dot0 += m0 * x[i];
+            dot1 += m1 * x[i];
+        }
+        y[j] += dot0;
+        y[j + 1] += dot1;
     }
 }
 
@@ -275,6 +396,34 @@ mod tests {
                     (yi - exact).abs() < 1e-12,
                     "n = {n}, row {i}: {yi} vs {exact}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn symmetric_product_of_many_columns_is_the_full_product() {
+        // Column pairs times blocks of six right-hand sides, the odd last column and the
+        // remainder columns: odd and even orders, 1, 6, 7 and 13 columns, one thread and
+        // several (with two threads, 605 starts the second range at the odd column 177).
+        // The strict upper triangle (7) is never read; `y` starts non-zero and is
+        // overwritten. Sums of n terms of size 1: 1e-12.
+        for n in [9, 10, PARALLEL_FROM + 89, PARALLEL_FROM + 93] {
+            let full = Mat::<f64>::from_fn(n, n, |i, j| ((i.min(j) * 5 + i.max(j)) as f64).cos());
+            let lower = Mat::<f64>::from_fn(n, n, |i, j| if i >= j { full[(i, j)] } else { 7.0 });
+            for columns in [1, 6, 7, 13] {
+                let x = Mat::<f64>::from_fn(n, columns, |i, c| ((i * 3 + c) as f64 * 0.3).sin());
+                let mut y = Mat::<f64>::from_fn(n, columns, |_, _| 1.0);
+                symmetric_lower_times_columns(&lower, x.as_ref(), y.as_mut());
+                let exact = &full * &x;
+                for c in 0..columns {
+                    for i in 0..n {
+                        let error = (y[(i, c)] - exact[(i, c)]).abs();
+                        assert!(
+                            error < 1e-12,
+                            "n = {n}, {columns} columns, ({i}, {c}): {error:.1e}"
+                        );
+                    }
+                }
             }
         }
     }

@@ -1,23 +1,51 @@
 //! The far field of the multipole rung: the Galerkin matrix of all spheres (lower
-//! triangle), factored once ([`crate::dense::DenseCholesky`], as the other rungs' far field), and the
+//! triangle), factored once ([`crate::dense::DenseCholesky`], as the other rungs' far field)
+//! or, for large systems, solved by preconditioned conjugate gradients
+//! ([`super::iterative`]), and the
 //! sphere-level F/T friction it implies, `Z = C^T M^-1 C`, applied without forming it:
 //! `C` maps a sphere's `(U, Omega)` to the projections `<psi, U + Omega x n>` and, by the
 //! same numbers, a density to its force and torque ([`super::basis::rigid_coupling`]).
 
 use super::basis::{rigid_coupling, size};
+use super::iterative::{IterationFailure, IterativeGalerkin, MAX_ITERATIONS};
 use super::propagator::{self_block, PairBlocks};
 use crate::dense::DenseCholesky;
 use crate::tensor::FT_DOF;
 use faer::{Mat, MatMut, MatRef};
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
-/// The factored multipole Galerkin matrix of one configuration.
+/// The multipole Galerkin matrix of one configuration, factored or kept for iterations.
 pub struct MultipoleFarField {
     order: usize,
     spheres: usize,
-    factor: DenseCholesky,
+    solver: GalerkinSolver,
 }
+
+/// How `M^-1` is applied: by the Cholesky factor below [`ITERATIVE_FROM`] unknowns, by
+/// preconditioned conjugate gradients from it.
+enum GalerkinSolver {
+    Factored(DenseCholesky),
+    Iterative {
+        iterations: IterativeGalerkin,
+        /// The factor, made only if an iterative sphere-level solve ever fails.
+        fallback: OnceLock<Result<DenseCholesky, usize>>,
+    },
+}
+
+/// From this many unknowns (`K N`) the Galerkin system is solved iteratively: measured on
+/// touching clusters, the factorisation wins at 2 304 unknowns (`mp-l3`, N = 32: 0.13 s
+/// against 0.16 s) and the iterations at 2 880 (`mp-l2`, N = 64: 0.20 s against 0.24 s),
+/// by 2.9x at 9 216 (docs/performance.md).
+pub const ITERATIVE_FROM: usize = 2560;
+
+/// Relative residual of the iterative body friction: the variational estimate's error is
+/// its square, about 1e-11 ([`super::iterative`]).
+const FRICTION_TOLERANCE: f64 = 1e-7;
+
+/// Relative residual of the iterative sphere-level solve, whose error is linear in it.
+const SOLVE_TOLERANCE: f64 = 1e-10;
 
 /// Bytes of the dense Galerkin matrix of `spheres` spheres at `order`.
 pub fn galerkin_bytes(spheres: usize, order: usize) -> usize {
@@ -25,56 +53,57 @@ pub fn galerkin_bytes(spheres: usize, order: usize) -> usize {
 }
 
 impl MultipoleFarField {
-    /// Assembles and factors the Galerkin matrix. Fails with the first non-positive pivot
+    /// Assembles the Galerkin matrix and factors it (or, from [`ITERATIVE_FROM`] unknowns,
+    /// the preconditioner's coarse part: degree 1, degrees 1-2 from order 5). Fails with the first non-positive pivot
     /// (the exact single-layer operator is positive definite; a failure means overlapping
     /// spheres or round-off).
     pub fn new(positions: &[Vector3<f64>], order: usize) -> Result<Self, usize> {
-        let k = size(order);
-        let n = positions.len();
-        let mut lower = Mat::<f64>::zeros(n * k, n * k);
-        let own = self_block(order);
-        for s in 0..n {
-            for a in 0..k {
-                for b in 0..=a {
-                    lower[(s * k + a, s * k + b)] = own[a * k + b];
-                }
+        let lower = assemble_lower(positions, order);
+        let solver = if lower.nrows() >= ITERATIVE_FROM {
+            GalerkinSolver::Iterative {
+                iterations: IterativeGalerkin::new(lower, order)?,
+                fallback: OnceLock::new(),
             }
-        }
-        // Rows of spheres in chunks: blocks computed in parallel, then written.
-        let chunk = 8.max(rayon::current_num_threads());
-        for start in (1..n).step_by(chunk) {
-            let rows: Vec<(usize, Vec<f64>)> = (start..(start + chunk).min(n))
-                .into_par_iter()
-                .map_init(
-                    || PairBlocks::new(order),
-                    |blocks, i| {
-                        let mut row = vec![0.0; i * k * k];
-                        for j in 0..i {
-                            let d = positions[j] - positions[i];
-                            blocks.block(&d, &mut row[j * k * k..(j + 1) * k * k]);
-                        }
-                        (i, row)
-                    },
-                )
-                .collect();
-            for (i, row) in rows {
-                for j in 0..i {
-                    let block = &row[j * k * k..(j + 1) * k * k];
-                    // Column by column: faer's storage is column-major.
-                    for b in 0..k {
-                        let column = &mut lower.col_as_slice_mut(j * k + b)[i * k..(i + 1) * k];
-                        for (a, entry) in column.iter_mut().enumerate() {
-                            *entry = block[a * k + b];
-                        }
-                    }
-                }
-            }
-        }
+        } else {
+            GalerkinSolver::Factored(DenseCholesky::factor(lower)?)
+        };
         Ok(Self {
             order,
-            spheres: n,
-            factor: DenseCholesky::factor(lower)?,
+            spheres: positions.len(),
+            solver,
         })
+    }
+
+    /// Whether the system is solved by iterations rather than a factorisation.
+    pub fn is_iterative(&self) -> bool {
+        matches!(self.solver, GalerkinSolver::Iterative { .. })
+    }
+
+    /// `rhs^T Z rhs` (`Z = C^T M^-1 C`, `rhs` columns of sphere-level `[U, Omega]`): with
+    /// the factor `M = L L^T` as `Y^T Y`, `Y = L^-1 C rhs`; iteratively by the variational
+    /// estimate `B^T X + X^T R` (module `iterative`), symmetrised.
+    pub fn friction(&self, rhs: MatRef<'_, f64>) -> Result<Mat<f64>, IterationFailure> {
+        let mut big = self.lifted(rhs);
+        let friction = match &self.solver {
+            GalerkinSolver::Factored(factor) => {
+                factor.solve_lower_in_place(big.as_mut());
+                big.transpose() * &big
+            }
+            GalerkinSolver::Iterative { iterations, .. } => {
+                let solution =
+                    iterations.solve(big.as_ref(), FRICTION_TOLERANCE, MAX_ITERATIONS)?;
+                tracing::debug!(
+                    iterations = solution.iterations,
+                    "multipole body friction by conjugate gradients"
+                );
+                let estimate =
+                    big.transpose() * &solution.x + solution.x.transpose() * &solution.residual;
+                Mat::from_fn(rhs.ncols(), rhs.ncols(), |i, j| {
+                    0.5 * (estimate[(i, j)] + estimate[(j, i)])
+                })
+            }
+        };
+        Ok(friction)
     }
 
     /// The multipole order `L`.
@@ -83,7 +112,7 @@ impl MultipoleFarField {
     }
 
     /// `C rhs`: each column's sphere motions projected on the basis (`k N` rows).
-    fn lifted(&self, rhs: MatRef<'_, f64>) -> Mat<f64> {
+    pub(super) fn lifted(&self, rhs: MatRef<'_, f64>) -> Mat<f64> {
         let k = size(self.order);
         let coupling = rigid_coupling();
         let mut big = Mat::<f64>::zeros(self.spheres * k, rhs.ncols());
@@ -97,21 +126,13 @@ impl MultipoleFarField {
         big
     }
 
-    /// `Y = L^-1 C rhs` (`M = L L^T` the Galerkin matrix), so that `rhs^T Z rhs = Y^T Y`
-    /// with one triangular solve ([`DenseCholesky::solve_lower_in_place`]).
-    pub fn half_solve(&self, rhs: MatRef<'_, f64>) -> Mat<f64> {
-        let mut big = self.lifted(rhs);
-        self.factor.solve_lower_in_place(big.as_mut());
-        big
-    }
-
     /// Overwrites `rhs` (columns of sphere-level `[U, Omega]`, `6 N` rows) with
     /// `Z rhs = C^T M^-1 C rhs`: the forces and torques the spheres exert on the fluid.
     pub fn solve_in_place(&self, mut rhs: MatMut<'_, f64>) {
         let k = size(self.order);
         let coupling = rigid_coupling();
         let mut big = self.lifted(rhs.as_ref());
-        self.factor.solve_in_place(big.as_mut());
+        self.solve_galerkin_in_place(big.as_mut());
         for c in 0..rhs.ncols() {
             for s in 0..self.spheres {
                 for slot in 0..FT_DOF {
@@ -123,4 +144,73 @@ impl MultipoleFarField {
             }
         }
     }
+
+    /// `M^-1 big` in place: the factor's two triangular solves, or conjugate gradients to
+    /// [`SOLVE_TOLERANCE`]; should the iterations ever fail, the kept matrix is factored
+    /// once and used instead, and if that fails too the last iterate is kept with a
+    /// warning (the body friction at construction converged on the same matrix, so neither
+    /// is expected).
+    fn solve_galerkin_in_place(&self, mut big: MatMut<'_, f64>) {
+        match &self.solver {
+            GalerkinSolver::Factored(factor) => factor.solve_in_place(big),
+            GalerkinSolver::Iterative {
+                iterations,
+                fallback,
+            } => match iterations.solve(big.as_ref(), SOLVE_TOLERANCE, MAX_ITERATIONS) {
+                Ok(solution) => big.copy_from(&solution.x),
+                Err(failure) => {
+                    let factor =
+                        fallback.get_or_init(|| DenseCholesky::factor(iterations.lower().clone()));
+                    match factor {
+                        Ok(factor) => factor.solve_in_place(big),
+                        Err(pivot) => tracing::warn!(
+                            ?failure,
+                            pivot,
+                            "multipole Galerkin solve: iterations and factorisation failed"
+                        ),
+                    }
+                }
+            },
+        }
+    }
+}
+
+/// The Galerkin matrix of all spheres, sphere-major, its lower triangle filled. The `K`
+/// columns of sphere `j` (its self block and the blocks `M[i][j]`, `i > j`) are disjoint
+/// memory, so each sphere's columns are built by one task, straight into the matrix.
+pub fn assemble_lower(positions: &[Vector3<f64>], order: usize) -> Mat<f64> {
+    let k = size(order);
+    let n = positions.len();
+    let mut lower = Mat::<f64>::zeros(n * k, n * k);
+    let own = self_block(order);
+    lower
+        .as_mut()
+        .par_col_chunks_mut(k)
+        .enumerate()
+        .for_each_init(
+            || (PairBlocks::new(order), vec![0.0; k * k]),
+            |(blocks, block), (j, mut columns)| {
+                for i in j..n {
+                    if i == j {
+                        block.copy_from_slice(own);
+                    } else {
+                        blocks.block(&(positions[j] - positions[i]), block);
+                    }
+                    for b in 0..k {
+                        let column = columns
+                            .as_mut()
+                            .col_mut(b)
+                            .try_as_col_major_mut()
+                            .expect("faer columns are contiguous")
+                            .as_slice_mut();
+                        // Row-major block: entry (a, b) at a k + b; the self block's lower half.
+                        let first = if i == j { b } else { 0 };
+                        for a in first..k {
+                            column[i * k + a] = block[a * k + b];
+                        }
+                    }
+                }
+            },
+        );
+    lower
 }

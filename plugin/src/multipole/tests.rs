@@ -1,6 +1,7 @@
 //! Checks of the multipole rung against exact theory and the Rotne-Prager level.
 
-use super::basis::{rigid_coupling, size};
+use super::basis::{self, rigid_coupling, size};
+use super::far_field::assemble_lower;
 use super::propagator::PairBlocks;
 use super::*;
 use crate::mobility::pair_mobility_ft;
@@ -120,5 +121,92 @@ fn beyond_the_lubrication_cutoff_the_correction_is_below_one_millionth() {
                 .max();
             assert!(tail < 1e-6, "L {order} at {distance}: {tail:e}");
         }
+    }
+}
+
+/// Rigid translations and rotations about the centroid of all spheres: the six columns of
+/// `Sigma` of one body (sphere-major `[U, Omega]`).
+fn rigid_columns(positions: &[Vector3<f64>]) -> Mat<f64> {
+    let centre = positions.iter().sum::<Vector3<f64>>() / positions.len() as f64;
+    Mat::from_fn(6 * positions.len(), 6, |row, col| {
+        let (arm, slot) = (positions[row / 6] - centre, row % 6);
+        let axis = Vector3::from_fn(|i, _| f64::from(u8::from(i == col % 3)));
+        match (col < 3, slot < 3) {
+            (true, true) => axis[slot],
+            (false, true) => axis.cross(&arm)[slot],
+            (false, false) => axis[slot - 3],
+            (true, false) => 0.0,
+        }
+    })
+}
+
+#[test]
+fn conjugate_gradients_give_the_factored_friction() {
+    // 64 touching spheres at order 3 (2 880 unknowns, iterative): the body friction by the
+    // variational estimate (residual 1e-7, error its square) and the sphere-level solve
+    // (residual 1e-10) against the Cholesky factor of the same matrix. Tolerance 1e-9
+    // relative: 100x the estimates' expected 1e-11, far below any model error (1e-4).
+    let positions = crate::geometry::random_cluster(64, 7, 0.0, 0.0);
+    let order = 3;
+    let far = MultipoleFarField::new(&positions, order).expect("positive definite");
+    assert!(far.is_iterative(), "{} unknowns", 64 * size(order));
+    let factor = crate::dense::DenseCholesky::factor(assemble_lower(&positions, order))
+        .expect("positive definite");
+    let sigma = rigid_columns(&positions);
+    let mut half = far.lifted(sigma.as_ref());
+    factor.solve_lower_in_place(half.as_mut());
+    let direct = half.transpose() * &half;
+    let scale = (0..6).map(|i| direct[(i, i)]).fold(0.0, f64::max);
+    let iterative = far.friction(sigma.as_ref()).expect("converges");
+    let mut sphere_level = sigma.clone();
+    far.solve_in_place(sphere_level.as_mut());
+    let solved = sigma.transpose() * &sphere_level;
+    for i in 0..6 {
+        for j in 0..6 {
+            for (name, value) in [("friction", iterative[(i, j)]), ("solve", solved[(i, j)])] {
+                let error = (value - direct[(i, j)]).abs() / scale;
+                assert!(error < 1e-9, "{name} ({i}, {j}): {error:.1e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn conjugate_gradients_report_failure_instead_of_an_iterate() {
+    // Too few iterations for the tolerance: NotConverged with the residual reached. A
+    // matrix made indefinite (one degree-2 diagonal entry -1e3), loaded on that unknown:
+    // the first search direction has negative curvature, NotPositiveDefinite.
+    let positions = crate::geometry::random_cluster(6, 3, 0.0, 0.0);
+    let order = 2;
+    let lower = assemble_lower(&positions, order);
+    let galerkin =
+        super::iterative::IterativeGalerkin::new(lower.clone(), order).expect("positive definite");
+    let b = Mat::<f64>::from_fn(6 * size(order), 2, |i, j| {
+        ((i * 7 + j * 3) % 5) as f64 - 2.0
+    });
+    match galerkin.solve(b.as_ref(), 1e-12, 3) {
+        Err(IterationFailure::NotConverged { residual }) => {
+            assert!(
+                residual > 1e-12 && residual < 1.0,
+                "residual {residual:.1e}"
+            )
+        }
+        other => panic!(
+            "expected NotConverged, got {:?}",
+            other.map(|s| s.iterations)
+        ),
+    }
+    let unknown = size(order) + basis::index(2, basis::Kind::Toroidal, 1);
+    let mut indefinite = lower;
+    indefinite[(unknown, unknown)] = -1e3;
+    let galerkin = super::iterative::IterativeGalerkin::new(indefinite, order)
+        .expect("the degree-1 part is untouched");
+    let load = Mat::<f64>::from_fn(6 * size(order), 1, |i, _| f64::from(u8::from(i == unknown)));
+    match galerkin.solve(load.as_ref(), 1e-10, MAX_ITERATIONS) {
+        Err(IterationFailure::NotPositiveDefinite { iteration }) => assert_eq!(iteration, 1),
+        other => panic!(
+            "expected NotPositiveDefinite, got {:?}",
+            other.map(|s| s.iterations)
+        ),
     }
 }

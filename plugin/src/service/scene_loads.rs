@@ -2,6 +2,7 @@
 //! body, and engine errors as protocol errors that name the host's ids.
 
 use crate::geometry::{Configuration, GeometryError};
+use crate::multipole::IterationFailure;
 use crate::periodic::{PeriodicError, SolveError};
 use crate::stokesian::{choose_auto, AutoError, Boundary, IterativeSdError, Model, SdError};
 use easd_protocol::{ErrorCode, ModelCode, ProtocolError, ValidatedScene};
@@ -112,7 +113,13 @@ pub(super) fn sd_error(error: SdError) -> ProtocolError {
     let code = match &error {
         SdError::Geometry(_) => ErrorCode::Overlap,
         SdError::FarFieldNotPositiveDefinite { .. }
-        | SdError::BodyResistanceNotPositiveDefinite => ErrorCode::ModelFailure,
+        | SdError::BodyResistanceNotPositiveDefinite
+        | SdError::FarFieldIterations {
+            failure: IterationFailure::NotPositiveDefinite { .. },
+        } => ErrorCode::ModelFailure,
+        SdError::FarFieldIterations {
+            failure: IterationFailure::NotConverged { .. },
+        } => ErrorCode::NonConvergence,
         SdError::TooLarge { .. } => ErrorCode::TooLarge,
         SdError::Periodic(PeriodicError::ImageOverlap { .. }) => ErrorCode::Overlap,
         SdError::Periodic(PeriodicError::GridTooLarge { .. }) => ErrorCode::TooLarge,

@@ -50,6 +50,12 @@ pub enum SdError {
         /// Failed pivot.
         index: usize,
     },
+    /// The iterative solve of a large multipole Galerkin system failed.
+    #[error("the multipole far field's conjugate gradients failed ({failure:?}); the configuration is outside the model's validity")]
+    FarFieldIterations {
+        /// How the iterations failed.
+        failure: crate::multipole::IterationFailure,
+    },
     /// The body resistance is not positive definite (e.g. ill-conditioned by near contact).
     #[error(
         "the body resistance matrix is not positive definite; bodies are too close for the model"
@@ -107,45 +113,59 @@ pub struct SphereLoads {
 /// multipole Galerkin friction of the `mp` models (F/T at the sphere level).
 enum FarFieldOperator {
     Grand(FarField),
-    Multipole(MultipoleFarField),
+    Multipole {
+        far: Box<MultipoleFarField>,
+        /// `Sigma^T Z Sigma`, computed with the far field (iteratively it can fail, and
+        /// failing is reported by [`StokesianSystem::new`]).
+        body_friction: DMatrix<f64>,
+    },
 }
 
 impl FarFieldOperator {
     fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
         match self {
             FarFieldOperator::Grand(far) => far.solve_in_place(rhs),
-            FarFieldOperator::Multipole(far) => far.solve_in_place(rhs),
+            FarFieldOperator::Multipole { far, .. } => far.solve_in_place(rhs),
         }
     }
 
-    /// `Y` with `B^T Z_far B = Y^T Y` for the columns `b` (`Z_far` the far field's
-    /// sphere-level resistance: `M^-1`, or the multipole `C^T M^-1 C`).
-    fn half_solve(&self, b: Mat<f64>) -> Mat<f64> {
+    /// The far field's body friction `Sigma^T Z_far Sigma` (`Z_far` its sphere-level
+    /// resistance: `M^-1`, or the multipole `C^T M^-1 C`) for the rigid map `sigma`, with
+    /// `Y = L^-1 Sigma` (`Sigma^T M^-1 Sigma = Y^T Y`, one triangular solve) for the grand
+    /// mobility.
+    fn body_friction(&self, sigma: Mat<f64>) -> (Option<Mat<f64>>, DMatrix<f64>) {
         match self {
             FarFieldOperator::Grand(far) => {
-                let mut y = b;
+                let mut y = sigma;
                 far.half_solve_in_place(y.as_mut());
-                y
+                let far = y.transpose() * &y;
+                let friction = DMatrix::from_fn(far.nrows(), far.ncols(), |i, j| far[(i, j)]);
+                (Some(y), friction)
             }
-            FarFieldOperator::Multipole(far) => far.half_solve(b.as_ref()),
+            FarFieldOperator::Multipole { body_friction, .. } => (None, body_friction.clone()),
         }
     }
 }
 
 /// Peak bytes of the dense solve of `spheres` spheres in `bodies` bodies: the far-field
-/// matrix, factored in place (for the multipole rung its Galerkin matrix), the rigid map
-/// `Sigma` and its solved copy (`dof N x 6 B` each) and the `6 B x 6 B` body resistance.
+/// matrix, factored in place (for the multipole rung its Galerkin matrix, and when solved
+/// iteratively the factored degree-1 part and the conjugate gradients' six vectors per
+/// column), the rigid map `Sigma` and its solved copy (`dof N x 6 B` each) and the
+/// `6 B x 6 B` body resistance.
 pub fn dense_peak_bytes(model: Model, spheres: usize, bodies: usize) -> usize {
-    let unknowns = match model.multipole_order() {
-        Some(order) => spheres * crate::multipole::unknowns_per_sphere(order),
-        None => spheres * model.truncation().dof(),
-    };
-    let matrix = match model.multipole_order() {
-        Some(order) => galerkin_bytes(spheres, order),
-        None => unknowns.pow(2) * std::mem::size_of::<f64>(),
+    let (unknowns, matrix, vectors) = match model.multipole_order() {
+        Some(order) => (
+            spheres * crate::multipole::unknowns_per_sphere(order),
+            galerkin_bytes(spheres, order) + (9 * spheres).pow(2) * std::mem::size_of::<f64>(),
+            8,
+        ),
+        None => {
+            let unknowns = spheres * model.truncation().dof();
+            (unknowns, unknowns.pow(2) * std::mem::size_of::<f64>(), 2)
+        }
     };
     let body_dof = 6 * bodies;
-    matrix + (2 * unknowns * body_dof + body_dof * body_dof) * std::mem::size_of::<f64>()
+    matrix + (vectors * unknowns * body_dof + body_dof * body_dof) * std::mem::size_of::<f64>()
 }
 
 /// The assembled SD operator of one configuration.
@@ -228,8 +248,8 @@ pub(crate) fn projected_near_field(rigid: &RigidMap, pairs: &[PairCorrection]) -
 
 /// The body resistance with the pieces of it a reused factorisation keeps.
 struct BodyResistanceParts {
-    /// `Y = L^-1 Sigma`.
-    half: Mat<f64>,
+    /// `Y = L^-1 Sigma` (the grand mobility only).
+    half: Option<Mat<f64>>,
     /// `Y^T Y = Sigma^T M^-1 Sigma`.
     far_body: DMatrix<f64>,
     /// `R_body = Y^T Y + Sigma^T Delta Sigma`, symmetrised.
@@ -251,11 +271,19 @@ impl Parts {
             .near_field
             .cutoff
             .unwrap_or(crate::multipole::lubrication_cutoff(order));
+        let rigid = RigidMap::new(positions, body_of, &config.body_centres(), dof);
+        let far = MultipoleFarField::new(positions, order).map_err(not_positive_definite)?;
+        let friction = far
+            .friction(rigid.dense().as_ref())
+            .map_err(|failure| SdError::FarFieldIterations { failure })?;
+        let body_friction =
+            DMatrix::from_fn(friction.nrows(), friction.ncols(), |i, j| friction[(i, j)]);
         Ok(Self {
-            rigid: RigidMap::new(positions, body_of, &config.body_centres(), dof),
-            far_field: FarFieldOperator::Multipole(
-                MultipoleFarField::new(positions, order).map_err(not_positive_definite)?,
-            ),
+            rigid,
+            far_field: FarFieldOperator::Multipole {
+                far: Box::new(far),
+                body_friction,
+            },
             near_field: near_field_corrections(
                 positions,
                 &config.pairs_within(cutoff),
@@ -423,13 +451,10 @@ impl StokesianSystem {
         self.body_resistance_parts().resistance
     }
 
-    /// `Y = L^-1 Sigma` and the body resistance from it: `Sigma^T M^-1 Sigma = Y^T Y`, one
-    /// triangular solve, not two; plus `Sigma^T Delta Sigma`, symmetrised.
+    /// The body resistance: the far field's body friction
+    /// ([`FarFieldOperator::body_friction`]) plus `Sigma^T Delta Sigma`, symmetrised.
     fn body_resistance_parts(&self) -> BodyResistanceParts {
-        let half = self.far_field.half_solve(self.rigid.dense());
-        let far = half.transpose() * &half;
-        let nb = self.rigid.ncols();
-        let far_body = DMatrix::from_fn(nb, nb, |i, j| far[(i, j)]);
+        let (half, far_body) = self.far_field.body_friction(self.rigid.dense());
         let r = &far_body + projected_near_field(&self.rigid, &self.near_field);
         // Symmetrise the rounding of the pair blocks' projections.
         let rt = r.transpose();
@@ -453,15 +478,15 @@ impl StokesianSystem {
             far_body,
             resistance,
         } = self.body_resistance_parts();
-        match self.far_field {
-            FarFieldOperator::Grand(far) => Some(ReferenceParts {
+        match (self.far_field, half) {
+            (FarFieldOperator::Grand(far), Some(half)) => Some(ReferenceParts {
                 far,
                 body_of: self.rigid.body_of().to_vec(),
                 half,
                 far_body,
                 resistance,
             }),
-            FarFieldOperator::Multipole(_) => None,
+            _ => None,
         }
     }
 

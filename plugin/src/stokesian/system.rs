@@ -117,7 +117,7 @@ enum FarFieldOperator {
         far: Box<MultipoleFarField>,
         /// `Sigma^T Z Sigma`, computed with the far field (iteratively it can fail, and
         /// failing is reported by [`StokesianSystem::new`]).
-        body_friction: DMatrix<f64>,
+        body_friction: Mat<f64>,
     },
 }
 
@@ -130,20 +130,21 @@ impl FarFieldOperator {
     }
 
     /// The far field's body friction `Sigma^T Z_far Sigma` (`Z_far` its sphere-level
-    /// resistance: `M^-1`, or the multipole `C^T M^-1 C`) for the rigid map `sigma`, with
-    /// `Y = L^-1 Sigma` (`Sigma^T M^-1 Sigma = Y^T Y`, one triangular solve) for the grand
-    /// mobility.
-    fn body_friction(&self, sigma: Mat<f64>) -> (Option<Mat<f64>>, DMatrix<f64>) {
-        match self {
+    /// resistance: `M^-1`, or the multipole `C^T M^-1 C`, computed with the far field) for
+    /// the rigid map, with `Y = L^-1 Sigma` (`Sigma^T M^-1 Sigma = Y^T Y`, one triangular
+    /// solve) for the grand mobility.
+    fn body_friction(&self, rigid: &RigidMap) -> (Option<Mat<f64>>, DMatrix<f64>) {
+        let (half, friction) = match self {
             FarFieldOperator::Grand(far) => {
-                let mut y = sigma;
+                let mut y = rigid.dense();
                 far.half_solve_in_place(y.as_mut());
-                let far = y.transpose() * &y;
-                let friction = DMatrix::from_fn(far.nrows(), far.ncols(), |i, j| far[(i, j)]);
+                let friction = y.transpose() * &y;
                 (Some(y), friction)
             }
             FarFieldOperator::Multipole { body_friction, .. } => (None, body_friction.clone()),
-        }
+        };
+        let dense = DMatrix::from_fn(friction.nrows(), friction.ncols(), |i, j| friction[(i, j)]);
+        (half, dense)
     }
 }
 
@@ -273,11 +274,9 @@ impl Parts {
             .unwrap_or(crate::multipole::lubrication_cutoff(order));
         let rigid = RigidMap::new(positions, body_of, &config.body_centres(), dof);
         let far = MultipoleFarField::new(positions, order).map_err(not_positive_definite)?;
-        let friction = far
+        let body_friction = far
             .friction(rigid.dense().as_ref())
             .map_err(|failure| SdError::FarFieldIterations { failure })?;
-        let body_friction =
-            DMatrix::from_fn(friction.nrows(), friction.ncols(), |i, j| friction[(i, j)]);
         Ok(Self {
             rigid,
             far_field: FarFieldOperator::Multipole {
@@ -454,7 +453,7 @@ impl StokesianSystem {
     /// The body resistance: the far field's body friction
     /// ([`FarFieldOperator::body_friction`]) plus `Sigma^T Delta Sigma`, symmetrised.
     fn body_resistance_parts(&self) -> BodyResistanceParts {
-        let (half, far_body) = self.far_field.body_friction(self.rigid.dense());
+        let (half, far_body) = self.far_field.body_friction(&self.rigid);
         let r = &far_body + projected_near_field(&self.rigid, &self.near_field);
         // Symmetrise the rounding of the pair blocks' projections.
         let rt = r.transpose();

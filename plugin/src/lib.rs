@@ -37,6 +37,7 @@ mod enum_names;
 
 pub mod characterize;
 pub mod cli;
+pub mod conjugate_gradients;
 pub mod correlations;
 pub mod dense;
 pub mod dynamics;

@@ -1,37 +1,26 @@
 //! The far field of the multipole rung: the Galerkin matrix of all spheres (lower
 //! triangle), factored once ([`crate::dense::DenseCholesky`], as the other rungs' far field)
 //! or, for large systems, solved by preconditioned conjugate gradients
-//! ([`super::iterative`]), and the
+//! ([`crate::conjugate_gradients`]), and the
 //! sphere-level F/T friction it implies, `Z = C^T M^-1 C`, applied without forming it:
 //! `C` maps a sphere's `(U, Omega)` to the projections `<psi, U + Omega x n>` and, by the
 //! same numbers, a density to its force and torque ([`super::basis::rigid_coupling`]).
 
 use super::basis::{rigid_coupling, size};
-use super::iterative::{IterationFailure, IterativeGalerkin, MAX_ITERATIONS};
 use super::propagator::{self_block, PairBlocks};
-use crate::dense::DenseCholesky;
+use crate::conjugate_gradients::{IterationFailure, SpdSolver};
 use crate::tensor::FT_DOF;
 use faer::{Mat, MatMut, MatRef};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use std::sync::OnceLock;
 
 /// The multipole Galerkin matrix of one configuration, factored or kept for iterations.
 pub struct MultipoleFarField {
     order: usize,
     spheres: usize,
-    solver: GalerkinSolver,
-}
-
-/// How `M^-1` is applied: by the Cholesky factor below [`ITERATIVE_FROM`] unknowns, by
-/// preconditioned conjugate gradients from it.
-enum GalerkinSolver {
-    Factored(DenseCholesky),
-    Iterative {
-        iterations: IterativeGalerkin,
-        /// The factor, made only if an iterative sphere-level solve ever fails.
-        fallback: OnceLock<Result<DenseCholesky, usize>>,
-    },
+    /// `M^-1` by the Cholesky factor below [`ITERATIVE_FROM`] unknowns, by preconditioned
+    /// conjugate gradients from it.
+    solver: SpdSolver,
 }
 
 /// From this many unknowns (`K N`) the Galerkin system is solved iteratively: measured on
@@ -40,12 +29,17 @@ enum GalerkinSolver {
 /// by 2.9x at 9 216 (docs/performance.md).
 pub const ITERATIVE_FROM: usize = 2560;
 
-/// Relative residual of the iterative body friction: the variational estimate's error is
-/// its square, about 1e-11 ([`super::iterative`]).
-const FRICTION_TOLERANCE: f64 = 1e-7;
-
-/// Relative residual of the iterative sphere-level solve, whose error is linear in it.
-const SOLVE_TOLERANCE: f64 = 1e-10;
+/// Unknowns per sphere of the iterations' exact (coarse) level: its degrees `1 ..= D`
+/// come first in a sphere's vector ([`super::basis::index`]), `3 D (D + 2)` of them
+/// (degree 1 holds the force and torque: the long-range part of the coupling). On 64
+/// touching spheres degree 1 takes 26 (`mp-l3`) and 23 (`mp-l2`) iterations to residual
+/// 1e-6, against 56 and 53 with the one-sphere blocks alone. `D = 1` below order 5, `D = 2`
+/// from it (`mp-l4`), where the larger factorisation (`24 N` unknowns) costs less than the
+/// iterations it saves: 24 instead of 37 at N = 128, 4.7-5.1 s against 5.6-6.0 s; at order
+/// 4 the two are even (20 against 33 iterations, 2.7-3.1 s both; docs/performance.md).
+fn coarse_per_sphere(order: usize) -> usize {
+    size(if order >= 5 { 2 } else { 1 })
+}
 
 /// Bytes of the dense Galerkin matrix of `spheres` spheres at `order`.
 pub fn galerkin_bytes(spheres: usize, order: usize) -> usize {
@@ -59,51 +53,23 @@ impl MultipoleFarField {
     /// spheres or round-off).
     pub fn new(positions: &[Vector3<f64>], order: usize) -> Result<Self, usize> {
         let lower = assemble_lower(positions, order);
-        let solver = if lower.nrows() >= ITERATIVE_FROM {
-            GalerkinSolver::Iterative {
-                iterations: IterativeGalerkin::new(lower, order)?,
-                fallback: OnceLock::new(),
-            }
-        } else {
-            GalerkinSolver::Factored(DenseCholesky::factor(lower)?)
-        };
+        let iterate = lower.nrows() >= ITERATIVE_FROM;
         Ok(Self {
             order,
             spheres: positions.len(),
-            solver,
+            solver: SpdSolver::new(lower, iterate, size(order), coarse_per_sphere(order))?,
         })
     }
 
     /// Whether the system is solved by iterations rather than a factorisation.
     pub fn is_iterative(&self) -> bool {
-        matches!(self.solver, GalerkinSolver::Iterative { .. })
+        self.solver.is_iterative()
     }
 
-    /// `rhs^T Z rhs` (`Z = C^T M^-1 C`, `rhs` columns of sphere-level `[U, Omega]`): with
-    /// the factor `M = L L^T` as `Y^T Y`, `Y = L^-1 C rhs`; iteratively by the variational
-    /// estimate `B^T X + X^T R` (module `iterative`), symmetrised.
+    /// `rhs^T Z rhs` (`Z = C^T M^-1 C`, `rhs` columns of sphere-level `[U, Omega]`):
+    /// [`SpdSolver::friction`] of `C rhs`.
     pub fn friction(&self, rhs: MatRef<'_, f64>) -> Result<Mat<f64>, IterationFailure> {
-        let mut big = self.lifted(rhs);
-        let friction = match &self.solver {
-            GalerkinSolver::Factored(factor) => {
-                factor.solve_lower_in_place(big.as_mut());
-                big.transpose() * &big
-            }
-            GalerkinSolver::Iterative { iterations, .. } => {
-                let solution =
-                    iterations.solve(big.as_ref(), FRICTION_TOLERANCE, MAX_ITERATIONS)?;
-                tracing::debug!(
-                    iterations = solution.iterations,
-                    "multipole body friction by conjugate gradients"
-                );
-                let estimate =
-                    big.transpose() * &solution.x + solution.x.transpose() * &solution.residual;
-                Mat::from_fn(rhs.ncols(), rhs.ncols(), |i, j| {
-                    0.5 * (estimate[(i, j)] + estimate[(j, i)])
-                })
-            }
-        };
-        Ok(friction)
+        self.solver.friction(self.lifted(rhs).as_ref())
     }
 
     /// The multipole order `L`.
@@ -132,7 +98,7 @@ impl MultipoleFarField {
         let k = size(self.order);
         let coupling = rigid_coupling();
         let mut big = self.lifted(rhs.as_ref());
-        self.solve_galerkin_in_place(big.as_mut());
+        self.solver.solve_in_place(big.as_mut());
         for c in 0..rhs.ncols() {
             for s in 0..self.spheres {
                 for slot in 0..FT_DOF {
@@ -142,35 +108,6 @@ impl MultipoleFarField {
                     rhs[(s * FT_DOF + slot, c)] += value * big[(s * k + basis, c)];
                 }
             }
-        }
-    }
-
-    /// `M^-1 big` in place: the factor's two triangular solves, or conjugate gradients to
-    /// [`SOLVE_TOLERANCE`]; should the iterations ever fail, the kept matrix is factored
-    /// once and used instead, and if that fails too the last iterate is kept with a
-    /// warning (the body friction at construction converged on the same matrix, so neither
-    /// is expected).
-    fn solve_galerkin_in_place(&self, mut big: MatMut<'_, f64>) {
-        match &self.solver {
-            GalerkinSolver::Factored(factor) => factor.solve_in_place(big),
-            GalerkinSolver::Iterative {
-                iterations,
-                fallback,
-            } => match iterations.solve(big.as_ref(), SOLVE_TOLERANCE, MAX_ITERATIONS) {
-                Ok(solution) => big.copy_from(&solution.x),
-                Err(failure) => {
-                    let factor =
-                        fallback.get_or_init(|| DenseCholesky::factor(iterations.lower().clone()));
-                    match factor {
-                        Ok(factor) => factor.solve_in_place(big),
-                        Err(pivot) => tracing::warn!(
-                            ?failure,
-                            pivot,
-                            "multipole Galerkin solve: iterations and factorisation failed"
-                        ),
-                    }
-                }
-            },
         }
     }
 }

@@ -19,7 +19,6 @@
 
 mod basis;
 mod far_field;
-pub(crate) mod iterative;
 mod pair;
 mod propagator;
 mod rotation;
@@ -29,7 +28,6 @@ mod tests;
 
 pub use basis::size as unknowns_per_sphere;
 pub use far_field::{galerkin_bytes, MultipoleFarField, ITERATIVE_FROM};
-pub use iterative::{IterationFailure, MAX_ITERATIONS};
 pub use pair::two_sphere_friction;
 pub use tables::MAX_ORDER;
 

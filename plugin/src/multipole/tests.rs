@@ -4,6 +4,7 @@ use super::basis::{self, rigid_coupling, size};
 use super::far_field::assemble_lower;
 use super::propagator::PairBlocks;
 use super::*;
+use crate::conjugate_gradients::{BlockPreconditionedCg, IterationFailure, MAX_ITERATIONS};
 use crate::mobility::pair_mobility_ft;
 use crate::stokesian::{pair_correction, PairFarField};
 use faer::Mat;
@@ -174,13 +175,16 @@ fn conjugate_gradients_give_the_factored_friction() {
 #[test]
 fn conjugate_gradients_report_failure_instead_of_an_iterate() {
     // Too few iterations for the tolerance: NotConverged with the residual reached. A
-    // matrix made indefinite (one degree-2 diagonal entry -1e3), loaded on that unknown:
-    // the first search direction has negative curvature, NotPositiveDefinite.
+    // diagonal block made indefinite (one degree-2 diagonal entry -1e3): refused by the
+    // preconditioner with the block's first unknown. A matrix made indefinite through one
+    // coupling of two spheres' degree-2 unknowns (1e3, far above their diagonal entries of
+    // order one), loaded with opposite signs on them: the first search direction has
+    // negative curvature, NotPositiveDefinite.
     let positions = crate::geometry::random_cluster(6, 3, 0.0, 0.0);
     let order = 2;
     let lower = assemble_lower(&positions, order);
     let galerkin =
-        super::iterative::IterativeGalerkin::new(lower.clone(), order).expect("positive definite");
+        BlockPreconditionedCg::new(lower.clone(), size(order), size(1)).expect("positive definite");
     let b = Mat::<f64>::from_fn(6 * size(order), 2, |i, j| {
         ((i * 7 + j * 3) % 5) as f64 - 2.0
     });
@@ -196,12 +200,24 @@ fn conjugate_gradients_report_failure_instead_of_an_iterate() {
             other.map(|s| s.iterations)
         ),
     }
-    let unknown = size(order) + basis::index(2, basis::Kind::Toroidal, 1);
+    let degree_two = basis::index(2, basis::Kind::Toroidal, 1);
+    let (unknown, partner) = (size(order) + degree_two, 2 * size(order) + degree_two);
+    let mut indefinite_block = lower.clone();
+    indefinite_block[(unknown, unknown)] = -1e3;
+    assert_eq!(
+        BlockPreconditionedCg::new(indefinite_block, size(order), size(1)).err(),
+        Some(size(order)),
+        "sphere 1's block"
+    );
     let mut indefinite = lower;
-    indefinite[(unknown, unknown)] = -1e3;
-    let galerkin = super::iterative::IterativeGalerkin::new(indefinite, order)
-        .expect("the degree-1 part is untouched");
-    let load = Mat::<f64>::from_fn(6 * size(order), 1, |i, _| f64::from(u8::from(i == unknown)));
+    indefinite[(partner, unknown)] = 1e3;
+    let galerkin = BlockPreconditionedCg::new(indefinite, size(order), size(1))
+        .expect("the diagonal blocks and the degree-1 part are untouched");
+    let load = Mat::<f64>::from_fn(6 * size(order), 1, |i, _| match i {
+        i if i == unknown => 1.0,
+        i if i == partner => -1.0,
+        _ => 0.0,
+    });
     match galerkin.solve(load.as_ref(), 1e-10, MAX_ITERATIONS) {
         Err(IterationFailure::NotPositiveDefinite { iteration }) => assert_eq!(iteration, 1),
         other => panic!(

@@ -1,8 +1,8 @@
 //! From a validated protocol scene to what the engine needs: models, external loads per
 //! body, and engine errors as protocol errors that name the host's ids.
 
+use crate::conjugate_gradients::IterationFailure;
 use crate::geometry::{Configuration, GeometryError};
-use crate::multipole::IterationFailure;
 use crate::periodic::{PeriodicError, SolveError};
 use crate::stokesian::{choose_auto, AutoError, Boundary, IterativeSdError, Model, SdError};
 use easd_protocol::{ErrorCode, ModelCode, ProtocolError, ValidatedScene};

@@ -101,7 +101,7 @@ impl FactoredReference {
     /// Factors `config` (free space, an `rpy`/`sd` model); `Ok(None)` for a model or
     /// boundary without a reusable factorisation (the multipole rung, a periodic cell).
     fn factor(config: &Configuration, options: &SdOptions) -> Result<Option<Self>, SdError> {
-        let Some(parts) = StokesianSystem::new(config, options)?.into_reference_parts() else {
+        let Some(parts) = StokesianSystem::factored(config, options)?.into_reference_parts() else {
             return Ok(None);
         };
         let direct = parts

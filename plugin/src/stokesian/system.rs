@@ -17,7 +17,9 @@ use super::near_field::{
     PairFarField,
 };
 use super::reused_factorisation::ReferenceParts;
+use crate::conjugate_gradients::SpdSolver;
 use crate::geometry::{Configuration, GeometryError};
+use crate::mobility::grand_mobility_lower;
 use crate::multipole::{galerkin_bytes, MultipoleFarField};
 use crate::periodic::{EwaldInfo, PeriodicError};
 use crate::rigid::RigidMap;
@@ -50,11 +52,12 @@ pub enum SdError {
         /// Failed pivot.
         index: usize,
     },
-    /// The iterative solve of a large multipole Galerkin system failed.
-    #[error("the multipole far field's conjugate gradients failed ({failure:?}); the configuration is outside the model's validity")]
+    /// The iterative solve of a large far-field system (multipole Galerkin or grand
+    /// mobility) failed.
+    #[error("the far field's conjugate gradients failed ({failure:?}); the configuration is outside the model's validity")]
     FarFieldIterations {
         /// How the iterations failed.
-        failure: crate::multipole::IterationFailure,
+        failure: crate::conjugate_gradients::IterationFailure,
     },
     /// The body resistance is not positive definite (e.g. ill-conditioned by near contact).
     #[error(
@@ -109,10 +112,18 @@ pub struct SphereLoads {
     pub stresslet: Vec<[f64; 5]>,
 }
 
-/// The factored far field: the inverted grand mobility of the `rpy`/`sd` models, or the
-/// multipole Galerkin friction of the `mp` models (F/T at the sphere level).
+/// The far field: the inverted grand mobility of the `rpy`/`sd` models (factored, or by
+/// conjugate gradients for large bodies), or the multipole Galerkin friction of the `mp`
+/// models (F/T at the sphere level).
 enum FarFieldOperator {
     Grand(FarField),
+    /// From [`GRAND_ITERATIVE_FROM`] unknowns per body.
+    GrandIterative {
+        solver: Box<SpdSolver>,
+        /// `Sigma^T M^-1 Sigma`, computed with the far field (iteratively it can fail, and
+        /// failing is reported by [`StokesianSystem::new`]).
+        body_friction: Mat<f64>,
+    },
     Multipole {
         far: Box<MultipoleFarField>,
         /// `Sigma^T Z Sigma`, computed with the far field (iteratively it can fail, and
@@ -125,6 +136,7 @@ impl FarFieldOperator {
     fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
         match self {
             FarFieldOperator::Grand(far) => far.solve_in_place(rhs),
+            FarFieldOperator::GrandIterative { solver, .. } => solver.solve_in_place(rhs),
             FarFieldOperator::Multipole { far, .. } => far.solve_in_place(rhs),
         }
     }
@@ -141,32 +153,60 @@ impl FarFieldOperator {
                 let friction = y.transpose() * &y;
                 (Some(y), friction)
             }
-            FarFieldOperator::Multipole { body_friction, .. } => (None, body_friction.clone()),
+            FarFieldOperator::GrandIterative { body_friction, .. }
+            | FarFieldOperator::Multipole { body_friction, .. } => (None, body_friction.clone()),
         };
         let dense = DMatrix::from_fn(friction.nrows(), friction.ncols(), |i, j| friction[(i, j)]);
         (half, dense)
     }
 }
 
+/// From this many far-field unknowns per body (`dof N / B`) the grand mobility of a
+/// free-space `rpy`/`sd` system is not factored but solved by conjugate gradients
+/// ([`crate::conjugate_gradients`]; the force of every sphere exact in the preconditioner):
+/// a factorisation costs `n^3 / 3` flops, an iteration one pass over the matrix per six
+/// columns (per body), and the iterations stay at 24-26 from 64 to 512 spheres. Measured on
+/// one tree body (docs/performance.md): even at 2 112 unknowns (`sd-fts`, N = 192) and
+/// 3 072 (`rpy-ft`, N = 512), ahead by 1.1-1.3x at 2 816 (`sd-fts`, N = 256), 1.4x at 4 224
+/// and 1.6x at 5 632.
+pub const GRAND_ITERATIVE_FROM: usize = 2800;
+
+/// Unknowns per sphere of the grand mobility's exact preconditioner level: the force.
+const GRAND_COARSE_PER_SPHERE: usize = 3;
+
+/// Whether the free-space grand mobility of `unknowns` unknowns in `bodies` bodies is
+/// solved iteratively ([`GRAND_ITERATIVE_FROM`]).
+fn grand_iterates(unknowns: usize, bodies: usize) -> bool {
+    unknowns >= GRAND_ITERATIVE_FROM * bodies.max(1)
+}
+
 /// Peak bytes of the dense solve of `spheres` spheres in `bodies` bodies: the far-field
-/// matrix, factored in place (for the multipole rung its Galerkin matrix, and when solved
-/// iteratively the factored degree-1 part and the conjugate gradients' six vectors per
-/// column), the rigid map `Sigma` and its solved copy (`dof N x 6 B` each) and the
+/// matrix, factored in place (for the multipole rung its Galerkin matrix; when solved
+/// iteratively also the factored coarse part and the conjugate gradients' eight vectors
+/// per column), the rigid map `Sigma` and its solved copy (`dof N x 6 B` each) and the
 /// `6 B x 6 B` body resistance.
 pub fn dense_peak_bytes(model: Model, spheres: usize, bodies: usize) -> usize {
+    let double = std::mem::size_of::<f64>();
     let (unknowns, matrix, vectors) = match model.multipole_order() {
         Some(order) => (
             spheres * crate::multipole::unknowns_per_sphere(order),
-            galerkin_bytes(spheres, order) + (9 * spheres).pow(2) * std::mem::size_of::<f64>(),
+            galerkin_bytes(spheres, order) + (9 * spheres).pow(2) * double,
             8,
         ),
         None => {
             let unknowns = spheres * model.truncation().dof();
-            (unknowns, unknowns.pow(2) * std::mem::size_of::<f64>(), 2)
+            match grand_iterates(unknowns, bodies) {
+                true => (
+                    unknowns,
+                    (unknowns.pow(2) + (GRAND_COARSE_PER_SPHERE * spheres).pow(2)) * double,
+                    8,
+                ),
+                false => (unknowns, unknowns.pow(2) * double, 2),
+            }
         }
     };
     let body_dof = 6 * bodies;
-    matrix + (vectors * unknowns * body_dof + body_dof * body_dof) * std::mem::size_of::<f64>()
+    matrix + (vectors * unknowns * body_dof + body_dof * body_dof) * double
 }
 
 /// The assembled SD operator of one configuration.
@@ -295,21 +335,46 @@ impl Parts {
         })
     }
 
-    /// The `rpy`/`sd` models in free space: the factored grand mobility and the pair
-    /// corrections the model's lubrication applies to.
-    fn free_space(config: &Configuration, options: &SdOptions) -> Result<Self, SdError> {
+    /// The `rpy`/`sd` models in free space: the grand mobility (factored, or from
+    /// [`GRAND_ITERATIVE_FROM`] unknowns per body and with `iterate` solved by conjugate
+    /// gradients) and the pair corrections the model's lubrication applies to.
+    fn free_space(
+        config: &Configuration,
+        options: &SdOptions,
+        iterate: bool,
+    ) -> Result<Self, SdError> {
         let truncation = options.model.truncation();
         let positions = config.positions();
+        let rigid = RigidMap::new(
+            positions,
+            config.body_of(),
+            &config.body_centres(),
+            truncation.dof(),
+        );
+        let far_field =
+            if iterate && grand_iterates(positions.len() * truncation.dof(), config.n_bodies()) {
+                let solver = SpdSolver::new(
+                    grand_mobility_lower(positions, truncation),
+                    true,
+                    truncation.dof(),
+                    GRAND_COARSE_PER_SPHERE,
+                )
+                .map_err(not_positive_definite)?;
+                let body_friction = solver
+                    .friction(rigid.dense().as_ref())
+                    .map_err(|failure| SdError::FarFieldIterations { failure })?;
+                FarFieldOperator::GrandIterative {
+                    solver: Box::new(solver),
+                    body_friction,
+                }
+            } else {
+                FarFieldOperator::Grand(
+                    FarField::new(positions, truncation).map_err(not_positive_definite)?,
+                )
+            };
         Ok(Self {
-            rigid: RigidMap::new(
-                positions,
-                config.body_of(),
-                &config.body_centres(),
-                truncation.dof(),
-            ),
-            far_field: FarFieldOperator::Grand(
-                FarField::new(positions, truncation).map_err(not_positive_definite)?,
-            ),
+            rigid,
+            far_field,
             near_field: free_space_near_field(config, options),
             ewald: None,
             warnings: Vec::new(),
@@ -352,8 +417,19 @@ impl Parts {
 }
 
 impl StokesianSystem {
-    /// Factors the far field and computes the near-field pair corrections.
+    /// Factors the far field (or prepares its iterations) and computes the near-field pair
+    /// corrections.
     pub fn new(config: &Configuration, options: &SdOptions) -> Result<Self, SdError> {
+        Self::build(config, options, true)
+    }
+
+    /// [`Self::new`] with the grand mobility always factored, to keep the factor
+    /// ([`Self::into_reference_parts`]).
+    pub(crate) fn factored(config: &Configuration, options: &SdOptions) -> Result<Self, SdError> {
+        Self::build(config, options, false)
+    }
+
+    fn build(config: &Configuration, options: &SdOptions, iterate: bool) -> Result<Self, SdError> {
         let model = options.model;
         let spheres = config.len();
         let bytes = dense_peak_bytes(model, spheres, config.n_bodies());
@@ -369,7 +445,7 @@ impl StokesianSystem {
             (Boundary::Periodic { .. }, Some(_)) => {
                 return Err(SdError::MultipoleNeedsFreeSpace(model));
             }
-            (Boundary::Free, None) => Parts::free_space(config, options)?,
+            (Boundary::Free, None) => Parts::free_space(config, options, iterate)?,
             (Boundary::Periodic { cell, tolerance }, None) => {
                 Parts::periodic(config, options, cell, *tolerance)?
             }
@@ -548,5 +624,68 @@ impl StokesianSystem {
         } else {
             Err(SdError::Length { expected, got })
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The body resistance and the sphere loads of one large body by conjugate gradients
+    /// against the factored grand mobility of the same system. Tolerances: the friction's
+    /// variational estimate is off by the square of its 1e-7 residual (1e-9 of the largest
+    /// diagonal is 100x that); the sphere loads come from a solve to residual 1e-10, so
+    /// 1e-7 of the largest load allows a condition number of 1 000.
+    #[test]
+    fn conjugate_gradients_give_the_factored_body_resistance_and_loads() {
+        for (model, spheres) in [(Model::SdFts, 256), (Model::RpyFt, 467)] {
+            let unknowns = spheres * model.truncation().dof();
+            assert!(
+                grand_iterates(unknowns, 1),
+                "{model:?}: {unknowns} unknowns"
+            );
+            let positions = crate::geometry::random_cluster(spheres, 11, 0.0, 0.0);
+            let config = Configuration::single_body(positions).expect("valid body");
+            let options = SdOptions {
+                model,
+                ..SdOptions::default()
+            };
+            let iterative = StokesianSystem::new(&config, &options).expect("converges");
+            assert!(matches!(
+                iterative.far_field,
+                FarFieldOperator::GrandIterative { .. }
+            ));
+            let factored = StokesianSystem::factored(&config, &options).expect("factors");
+            assert!(matches!(factored.far_field, FarFieldOperator::Grand(_)));
+            let (r_it, r_f) = (iterative.body_resistance(), factored.body_resistance());
+            let scale = (0..6).map(|i| r_f[(i, i)]).fold(0.0, f64::max);
+            let error = (&r_it - &r_f).abs().max() / scale;
+            assert!(error < 1e-9, "{model:?} resistance: {error:.1e}");
+            let xi = [0.3, -0.2, 1.0, 0.05, 0.1, -0.07];
+            let strain = [0.0; 5];
+            let loads_it = iterative.sphere_loads(&xi, &strain).expect("loads");
+            let loads_f = factored.sphere_loads(&xi, &strain).expect("loads");
+            let largest = loads_f.force.iter().map(|f| f.norm()).fold(0.0, f64::max);
+            for (name, a, b) in [
+                ("force", &loads_it.force, &loads_f.force),
+                ("torque", &loads_it.torque, &loads_f.torque),
+            ] {
+                let worst = a
+                    .iter()
+                    .zip(b)
+                    .map(|(x, y)| (x - y).norm())
+                    .fold(0.0, f64::max);
+                assert!(worst < 1e-7 * largest, "{model:?} {name}: {worst:.1e}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_grand_mobility_iterates_from_its_threshold_per_body() {
+        // Each body adds six right-hand sides, one more pass over the matrix per iteration.
+        assert!(!grand_iterates(GRAND_ITERATIVE_FROM - 1, 1));
+        assert!(grand_iterates(GRAND_ITERATIVE_FROM, 1));
+        assert!(!grand_iterates(2 * GRAND_ITERATIVE_FROM - 1, 2));
+        assert!(grand_iterates(2 * GRAND_ITERATIVE_FROM, 2));
     }
 }

@@ -6,6 +6,9 @@
 //!   velocities; the resistance and a 6x6 solve);
 //! - `far-field-faer` / `far-field-nalgebra`: assembly and Cholesky factorisation of the
 //!   F/T/S grand mobility alone, faer against nalgebra;
+//! - `friction-factored` / `friction-iterative`: the far field's body friction
+//!   `Sigma^T M^-1 Sigma` (assembly included) by the Cholesky factor and by conjugate
+//!   gradients, whatever the size: the two routes of `GRAND_ITERATIVE_FROM`;
 //! - `cholesky-faer`: faer's factorisation alone of that matrix (order `n = 11 N`), with its
 //!   rate in GFLOP/s (`n^3 / 3` flops);
 //! - `dgemm-faer`: faer's `n x n` matrix product at the same `n` (`2 n^3` flops), this
@@ -22,11 +25,14 @@ mod common;
 
 use common::{best_of, peak_memory_mib};
 
+use easd::conjugate_gradients::SpdSolver;
 use easd::dense::DenseCholesky;
 use easd::geometry::{random_cluster, Configuration};
 use easd::mobility::{grand_mobility, grand_mobility_lower, Truncation};
+use easd::rigid::RigidMap;
 use easd::stokesian::{
     CorrectionTable, FarField, Model, NearFieldOptions, PairEvaluation, SdOptions, StokesianSystem,
+    GRAND_COARSE_PER_SPHERE,
 };
 use nalgebra::Vector3;
 use std::process::Command;
@@ -60,6 +66,8 @@ fn child(case: &str, n: usize, repeats: usize) {
         _ => {
             let seconds = if let Some(solver) = case.strip_prefix("far-field-") {
                 far_field_seconds(solver, &positions, repeats)
+            } else if let Some(route) = case.strip_prefix("friction-") {
+                friction_seconds(route == "iterative", &positions, repeats)
             } else if let Some(model) = case.strip_suffix("-mobility") {
                 mobility_seconds(model, positions, repeats)
             } else {
@@ -107,6 +115,22 @@ fn far_field_seconds(solver: &str, positions: &[Vector3<f64>], repeats: usize) -
             dense.cholesky().is_some()
         }),
     }
+}
+
+/// The far-field body friction `Sigma^T M^-1 Sigma` of one body (F/T/S, assembly included)
+/// by conjugate gradients with `iterate`, by the Cholesky factor otherwise, best of
+/// `repeats`.
+fn friction_seconds(iterate: bool, positions: &[Vector3<f64>], repeats: usize) -> f64 {
+    let centre = positions.iter().sum::<Vector3<f64>>() / positions.len() as f64;
+    let dof = Truncation::Fts.dof();
+    let sigma = RigidMap::new(positions, &vec![0; positions.len()], &[centre], dof).dense();
+    best_of(repeats, || {
+        let lower = grand_mobility_lower(positions, Truncation::Fts);
+        SpdSolver::new(lower, iterate, dof, GRAND_COARSE_PER_SPHERE)
+            .expect("positive definite")
+            .friction(sigma.as_ref())
+            .expect("converges")
+    })
 }
 
 /// One load on one body under `model`: the body velocities from `R_body xi = F` (the
@@ -169,6 +193,8 @@ fn main() {
         "sd-fts-mobility",
         "far-field-faer",
         "far-field-nalgebra",
+        "friction-factored",
+        "friction-iterative",
         "cholesky-faer",
         "dgemm-faer",
     ] {

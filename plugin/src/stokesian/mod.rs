@@ -39,5 +39,6 @@ pub use near_field::{
 };
 pub use reused_factorisation::{FactoredReference, SequenceMobility, REUSE_FROM_UNKNOWNS};
 pub use system::{
-    dense_peak_bytes, SdError, SdOptions, SphereLoads, StokesianSystem, MAX_DENSE_BYTES,
+    dense_peak_bytes, SdError, SdOptions, SphereLoads, StokesianSystem, GRAND_COARSE_PER_SPHERE,
+    GRAND_ITERATIVE_FROM, MAX_DENSE_BYTES,
 };

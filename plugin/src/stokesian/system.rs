@@ -172,7 +172,7 @@ impl FarFieldOperator {
 pub const GRAND_ITERATIVE_FROM: usize = 2800;
 
 /// Unknowns per sphere of the grand mobility's exact preconditioner level: the force.
-const GRAND_COARSE_PER_SPHERE: usize = 3;
+pub const GRAND_COARSE_PER_SPHERE: usize = 3;
 
 /// Whether the free-space grand mobility of `unknowns` unknowns in `bodies` bodies is
 /// solved iteratively ([`GRAND_ITERATIVE_FROM`]).

@@ -8,7 +8,8 @@
 //!
 //! The unknowns come in blocks of `K` per sphere. Preconditioner (two levels, block
 //! diagonal, symmetric positive definite): the first `K_c` unknowns of every sphere (the
-//! force, or the force and torque: the long-range part of the coupling) solved exactly,
+//! force in the grand mobility, degree 1 with force and torque among it in the multipole
+//! Galerkin matrix: the long-range part of the coupling) solved exactly,
 //! their submatrix (order `K_c N`) factored once; each sphere's other unknowns by the
 //! inverse of its own diagonal block.
 //!

@@ -121,9 +121,9 @@ fn far_field_seconds(solver: &str, positions: &[Vector3<f64>], repeats: usize) -
 /// by conjugate gradients with `iterate`, by the Cholesky factor otherwise, best of
 /// `repeats`.
 fn friction_seconds(iterate: bool, positions: &[Vector3<f64>], repeats: usize) -> f64 {
-    let centre = positions.iter().sum::<Vector3<f64>>() / positions.len() as f64;
+    let config = Configuration::single_body(positions.to_vec()).expect("valid aggregate");
     let dof = Truncation::Fts.dof();
-    let sigma = RigidMap::new(positions, &vec![0; positions.len()], &[centre], dof).dense();
+    let sigma = RigidMap::new(positions, config.body_of(), &config.body_centres(), dof).dense();
     best_of(repeats, || {
         let lower = grand_mobility_lower(positions, Truncation::Fts);
         SpdSolver::new(lower, iterate, dof, GRAND_COARSE_PER_SPHERE)

@@ -11,7 +11,7 @@
 //! force in the grand mobility, degree 1 with force and torque among it in the multipole
 //! Galerkin matrix: the long-range part of the coupling) solved exactly,
 //! their submatrix (order `K_c N`) factored once; each sphere's other unknowns by the
-//! inverse of its own diagonal block.
+//! inverse of the one-sphere diagonal block, the same for every sphere (equal spheres).
 //!
 //! Friction `B^T M^-1 B` by the variational estimate (e.g. Saad, *Iterative Methods for
 //! Sparse Linear Systems*, 2nd ed., section 6.11 on error and residual in CG): with
@@ -62,8 +62,8 @@ pub struct BlockPreconditionedCg {
     coarse_per_sphere: usize,
     /// The factored coarse submatrix of all spheres.
     coarse: DenseCholesky,
-    /// Inverse of each sphere's diagonal block, row-major `K x K`, one after the other.
-    own_inverses: Vec<f64>,
+    /// Inverse of the one-sphere diagonal block, row-major `K x K`.
+    own_inverse: Vec<f64>,
 }
 
 /// A solution `X` of `M X = B` and its residual `R = B - M X`.
@@ -77,10 +77,10 @@ pub struct IterativeSolution {
 }
 
 impl BlockPreconditionedCg {
-    /// Takes the assembled lower triangle (order a multiple of `per_sphere`) and factors its
-    /// coarse part and the diagonal blocks; fails with the first non-positive pivot of the
-    /// coarse factor, or the first unknown of a diagonal block that is not positive
-    /// definite.
+    /// Takes the assembled lower triangle (order a multiple of `per_sphere`; every sphere's
+    /// diagonal block the same) and factors its coarse part and the one-sphere block; fails
+    /// with the first non-positive pivot of the coarse factor, or 0 if the one-sphere block
+    /// is not positive definite.
     pub fn new(
         lower: Mat<f64>,
         per_sphere: usize,
@@ -100,21 +100,20 @@ impl BlockPreconditionedCg {
                 }
             }
         }
-        let mut own_inverses = Vec::with_capacity(spheres * k * k);
-        for s in 0..spheres {
-            let at = |a: usize, b: usize| lower[(s * k + a.max(b), s * k + a.min(b))];
-            let inverse = DMatrix::from_fn(k, k, at)
-                .cholesky()
-                .ok_or(s * k)?
-                .inverse();
-            own_inverses.extend(inverse.transpose().iter());
-        }
+        let block =
+            |s: usize| DMatrix::from_fn(k, k, |a, b| lower[(s * k + a.max(b), s * k + a.min(b))]);
+        let own = block(0);
+        debug_assert!(
+            (1..spheres).all(|s| block(s) == own),
+            "equal spheres have equal diagonal blocks"
+        );
+        let own_inverse = own.cholesky().ok_or(0usize)?.inverse();
         Ok(Self {
             lower,
             per_sphere: k,
             coarse_per_sphere: kc,
             coarse: DenseCholesky::factor(coarse)?,
-            own_inverses,
+            own_inverse: own_inverse.transpose().as_slice().to_vec(),
         })
     }
 
@@ -134,9 +133,8 @@ impl BlockPreconditionedCg {
             let (rc, zc) = (r.col_as_slice(c), z.col_as_slice_mut(c));
             for s in 0..spheres {
                 let rs = &rc[s * k..(s + 1) * k];
-                let inverse = &self.own_inverses[s * k * k..(s + 1) * k * k];
                 for (a, out) in zc[s * k..(s + 1) * k].iter_mut().enumerate() {
-                    let row = &inverse[a * k..(a + 1) * k];
+                    let row = &self.own_inverse[a * k..(a + 1) * k];
                     *out = row.iter().zip(rs).map(|(m, v)| m * v).sum();
                 }
                 low.col_as_slice_mut(c)[s * kc..(s + 1) * kc].copy_from_slice(&rs[..kc]);

@@ -174,12 +174,12 @@ fn conjugate_gradients_give_the_factored_friction() {
 
 #[test]
 fn conjugate_gradients_report_failure_instead_of_an_iterate() {
-    // Too few iterations for the tolerance: NotConverged with the residual reached. A
-    // diagonal block made indefinite (one degree-2 diagonal entry -1e3): refused by the
-    // preconditioner with the block's first unknown. A matrix made indefinite through one
-    // coupling of two spheres' degree-2 unknowns (1e3, far above their diagonal entries of
-    // order one), loaded with opposite signs on them: the first search direction has
-    // negative curvature, NotPositiveDefinite.
+    // Too few iterations for the tolerance: NotConverged with the residual reached. The
+    // diagonal block made indefinite (one degree-2 diagonal entry -1e3 in every sphere's
+    // block, the spheres staying equal): refused by the preconditioner with unknown 0. A
+    // matrix made indefinite through one coupling of two spheres' degree-2 unknowns (1e3,
+    // far above their diagonal entries of order one), loaded with opposite signs on them:
+    // the first search direction has negative curvature, NotPositiveDefinite.
     let positions = crate::geometry::random_cluster(6, 3, 0.0, 0.0);
     let order = 2;
     let lower = assemble_lower(&positions, order);
@@ -203,11 +203,14 @@ fn conjugate_gradients_report_failure_instead_of_an_iterate() {
     let degree_two = basis::index(2, basis::Kind::Toroidal, 1);
     let (unknown, partner) = (size(order) + degree_two, 2 * size(order) + degree_two);
     let mut indefinite_block = lower.clone();
-    indefinite_block[(unknown, unknown)] = -1e3;
+    for sphere in 0..6 {
+        let entry = sphere * size(order) + degree_two;
+        indefinite_block[(entry, entry)] = -1e3;
+    }
     assert_eq!(
         BlockPreconditionedCg::new(indefinite_block, size(order), size(1)).err(),
-        Some(size(order)),
-        "sphere 1's block"
+        Some(0),
+        "the one-sphere block"
     );
     let mut indefinite = lower;
     indefinite[(partner, unknown)] = 1e3;

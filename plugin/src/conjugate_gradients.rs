@@ -19,8 +19,19 @@
 //! `B^T M^-1 B = B^T X + X^T R + E^T M E`, so `B^T X + X^T R` is off by `E^T M E`: the
 //! square of the residual in the `M^-1` norm. A residual of 1e-7 gives the friction to
 //! about 1e-11 relative.
+//!
+//! The products run on the triangle rounded to single precision ([`RoundedLower`]: half the
+//! bytes of a pass, the products being memory-bound), inside iterative refinement (e.g.
+//! Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., chapter 12): when
+//! the iterations on the rounded matrix `M~` (`|M~ - M| <= 2^-24 |M|` entrywise) reach the
+//! tolerance, the true residual `B - M X` is formed with the double-precision triangle and,
+//! if it is not yet within the tolerance, the iterations restart from it. Each restart
+//! shrinks the error by about `2^-24 cond(M)`; should one fail to halve the true residual,
+//! or the rounded matrix break down, the whole solve is repeated in double precision, so
+//! the answer (and any failure reported) is always that of `M` itself. `X` and `R` are
+//! those of `M`: the variational estimate's error stays `E^T M E`.
 
-use crate::dense::{symmetric_lower_times_columns, DenseCholesky};
+use crate::dense::{symmetric_lower_times_columns, DenseCholesky, RoundedLower};
 use faer::{Mat, MatMut, MatRef};
 use nalgebra::DMatrix;
 use std::sync::OnceLock;
@@ -56,6 +67,8 @@ pub enum IterationFailure {
 pub struct BlockPreconditionedCg {
     /// Lower triangle of `M` (sphere-major, `K` unknowns per sphere).
     lower: Mat<f64>,
+    /// The same rounded to single precision, for the iterations' products.
+    rounded: RoundedLower,
     /// Unknowns per sphere, `K`.
     per_sphere: usize,
     /// Unknowns per sphere of the exact (coarse) level, `K_c`: the first of each block.
@@ -78,7 +91,9 @@ pub struct IterativeSolution {
 
 impl BlockPreconditionedCg {
     /// Takes the assembled lower triangle (order a multiple of `per_sphere`; every sphere's
-    /// diagonal block the same) and factors its coarse part and the one-sphere block; fails
+    /// diagonal block the same, and without coupling between its coarse and other
+    /// unknowns, as one sphere's self-mobility and self-Galerkin blocks are: otherwise the
+    /// preconditioner is not symmetric and the iterations can stall) and factors its coarse part and the one-sphere block; fails
     /// with the first non-positive pivot of the coarse factor, or 0 if the one-sphere block
     /// is not positive definite.
     pub fn new(
@@ -108,11 +123,13 @@ impl BlockPreconditionedCg {
             "equal spheres have equal diagonal blocks"
         );
         let own_inverse = own.cholesky().ok_or(0usize)?.inverse();
+        let coarse = DenseCholesky::factor(coarse)?;
         Ok(Self {
+            rounded: RoundedLower::new(&lower),
             lower,
             per_sphere: k,
             coarse_per_sphere: kc,
-            coarse: DenseCholesky::factor(coarse)?,
+            coarse,
             own_inverse: own_inverse.transpose().as_slice().to_vec(),
         })
     }
@@ -152,29 +169,89 @@ impl BlockPreconditionedCg {
 
     /// Solves `M X = B` column by column (the products blocked over the columns) to
     /// relative residual `tolerance` in every column, from `X = 0`, in at most
-    /// `max_iterations`. A column stops changing once it has converged.
+    /// `max_iterations`: on the rounded matrix with refinement, or if that fails in double
+    /// precision (module docs). A column stops changing once it has converged.
     pub fn solve(
         &self,
         b: MatRef<'_, f64>,
         tolerance: f64,
         max_iterations: usize,
     ) -> Result<IterativeSolution, IterationFailure> {
+        self.refined(b, tolerance, max_iterations)
+            .or_else(|failure| {
+                tracing::debug!(
+                    ?failure,
+                    unknowns = b.nrows(),
+                    "single-precision iterations failed; solving in double precision"
+                );
+                self.iterate(b.to_owned(), b, tolerance, max_iterations, &|p, q| {
+                    symmetric_lower_times_columns(&self.lower, p, q)
+                })
+            })
+    }
+
+    /// Iterations on the rounded matrix, restarted from the true residual until it is
+    /// within `tolerance`; fails if a restart does not halve it.
+    fn refined(
+        &self,
+        b: MatRef<'_, f64>,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<IterativeSolution, IterationFailure> {
+        let norms = column_norms(b);
+        let mut x = Mat::<f64>::zeros(b.nrows(), b.ncols());
+        let mut residual = b.to_owned();
+        let mut iterations = 0;
+        let mut worst_before = f64::INFINITY;
+        loop {
+            let correction = self.iterate(
+                residual,
+                b,
+                tolerance,
+                max_iterations - iterations,
+                &|p, q| self.rounded.times_columns(p, q),
+            )?;
+            iterations += correction.iterations;
+            x += &correction.x;
+            let mut product = Mat::<f64>::zeros(b.nrows(), b.ncols());
+            symmetric_lower_times_columns(&self.lower, x.as_ref(), product.as_mut());
+            residual = b - &product;
+            let worst = worst_relative(&residual, &norms);
+            if worst <= tolerance {
+                return Ok(IterativeSolution {
+                    x,
+                    residual,
+                    iterations,
+                });
+            }
+            if worst > 0.5 * worst_before {
+                return Err(IterationFailure::NotConverged { residual: worst });
+            }
+            worst_before = worst;
+        }
+    }
+
+    /// Conjugate gradients for `M D = R_0` with `product` for `M`, from `D = 0`, until
+    /// every column's residual is within `tolerance` of the same column of `b`.
+    fn iterate(
+        &self,
+        start: Mat<f64>,
+        b: MatRef<'_, f64>,
+        tolerance: f64,
+        max_iterations: usize,
+        product: &dyn Fn(MatRef<'_, f64>, MatMut<'_, f64>),
+    ) -> Result<IterativeSolution, IterationFailure> {
         let (n, columns) = (b.nrows(), b.ncols());
-        let norms: Vec<f64> = (0..columns).map(|c| b.col(c).norm_l2()).collect();
+        let norms = column_norms(b);
         let mut x = Mat::<f64>::zeros(n, columns);
-        let mut r = b.to_owned();
+        let mut r = start;
         let mut z = self.precondition(&r);
         let mut p = z.clone();
         let mut rz: Vec<f64> = (0..columns).map(|c| column_dot(&r, &z, c)).collect();
         let mut q = Mat::<f64>::zeros(n, columns);
         let mut iteration = 0;
         loop {
-            let relative: Vec<f64> = (0..columns)
-                .map(|c| match norms[c] {
-                    0.0 => 0.0,
-                    norm => r.col(c).norm_l2() / norm,
-                })
-                .collect();
+            let relative = relative_residuals(&r, &norms);
             let active: Vec<bool> = relative.iter().map(|&e| e > tolerance).collect();
             if !active.contains(&true) {
                 return Ok(IterativeSolution {
@@ -188,7 +265,7 @@ impl BlockPreconditionedCg {
                 return Err(IterationFailure::NotConverged { residual });
             }
             iteration += 1;
-            symmetric_lower_times_columns(&self.lower, p.as_ref(), q.as_mut());
+            product(p.as_ref(), q.as_mut());
             for c in (0..columns).filter(|&c| active[c]) {
                 let curvature = column_dot(&p, &q, c);
                 if curvature.is_nan() || curvature <= 0.0 {
@@ -222,6 +299,26 @@ fn column_dot(a: &Mat<f64>, b: &Mat<f64>, c: usize) -> f64 {
     crate::dense::dot(a.col_as_slice(c), b.col_as_slice(c))
 }
 
+fn column_norms(b: MatRef<'_, f64>) -> Vec<f64> {
+    (0..b.ncols()).map(|c| b.col(c).norm_l2()).collect()
+}
+
+/// Each column's residual norm relative to `norms` (0 for a zero right-hand side).
+fn relative_residuals(r: &Mat<f64>, norms: &[f64]) -> Vec<f64> {
+    norms
+        .iter()
+        .enumerate()
+        .map(|(c, &norm)| match norm {
+            0.0 => 0.0,
+            norm => r.col(c).norm_l2() / norm,
+        })
+        .collect()
+}
+
+fn worst_relative(r: &Mat<f64>, norms: &[f64]) -> f64 {
+    relative_residuals(r, norms).into_iter().fold(0.0, f64::max)
+}
+
 /// A symmetric positive definite matrix ready to apply `M^-1`: factored, or kept for
 /// conjugate gradients.
 pub enum SpdSolver {
@@ -230,7 +327,7 @@ pub enum SpdSolver {
     /// The assembled matrix and its preconditioner.
     Iterative {
         /// The iterations.
-        iterations: BlockPreconditionedCg,
+        iterations: Box<BlockPreconditionedCg>,
         /// The factor, made only if an iterative solve ever fails.
         fallback: OnceLock<Result<DenseCholesky, usize>>,
     },
@@ -248,7 +345,11 @@ impl SpdSolver {
     ) -> Result<Self, usize> {
         Ok(if iterate {
             SpdSolver::Iterative {
-                iterations: BlockPreconditionedCg::new(lower, per_sphere, coarse_per_sphere)?,
+                iterations: Box::new(BlockPreconditionedCg::new(
+                    lower,
+                    per_sphere,
+                    coarse_per_sphere,
+                )?),
                 fallback: OnceLock::new(),
             }
         } else {
@@ -313,5 +414,85 @@ impl SpdSolver {
                 }
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::Rng;
+
+    /// A symmetric positive definite matrix of `spheres` blocks of three unknowns, every
+    /// diagonal block the same and without coupling between the first (coarse) unknown and
+    /// the others (as in the engine's matrices, so that the preconditioner is symmetric),
+    /// coupled by random off-diagonal blocks (diagonally dominant).
+    fn coupled_blocks(spheres: usize, rng: &mut Rng) -> Mat<f64> {
+        let n = 3 * spheres;
+        let own = [[2.0, 0.0, 0.0], [0.0, 1.5, 0.2], [0.0, 0.2, 1.8]];
+        let mut m = Mat::<f64>::zeros(n, n);
+        for s in 0..spheres {
+            for a in 0..3 {
+                for b in 0..3 {
+                    m[(3 * s + a, 3 * s + b)] = own[a][b];
+                }
+            }
+        }
+        for i in 0..n {
+            for j in 0..i {
+                if i / 3 != j / 3 {
+                    let v = 0.1 * (rng.uniform() - 0.5) / spheres as f64;
+                    m[(i, j)] = v;
+                    m[(j, i)] = v;
+                }
+            }
+        }
+        m
+    }
+
+    /// The iterations on the rounded triangle return an iterate whose residual against
+    /// the double-precision matrix is the one they report and within the tolerance: the
+    /// refinement, not the rounded matrix, decides when to stop.
+    #[test]
+    fn refined_iterations_meet_the_tolerance_of_the_double_precision_matrix() {
+        let mut rng = Rng::new(5);
+        let m = coupled_blocks(200, &mut rng);
+        let n = m.nrows();
+        let b = Mat::from_fn(n, 7, |_, _| rng.uniform() - 0.5);
+        let cg = BlockPreconditionedCg::new(m.clone(), 3, 1).expect("positive definite");
+        let solution = cg
+            .refined(b.as_ref(), 1e-12, MAX_ITERATIONS)
+            .expect("converges");
+        let residual = &b - &m * &solution.x;
+        for c in 0..b.ncols() {
+            let norm = b.col(c).norm_l2();
+            assert!(residual.col(c).norm_l2() <= 1e-12 * norm, "column {c}");
+            let reported = (residual.col(c) - solution.residual.col(c)).norm_l2();
+            assert!(
+                reported <= 1e-15 * norm,
+                "column {c}: reported residual {reported}"
+            );
+        }
+    }
+
+    /// Two unknowns coupled by `1 - 2^-30`, which rounds to 1 in single precision: the
+    /// rounded matrix is singular along `(1, -1)`, its iterations break down, and the solve
+    /// repeats them in double precision and still answers to the tolerance.
+    #[test]
+    fn a_matrix_that_rounding_makes_singular_is_solved_in_double_precision() {
+        let coupling = 1.0 - 2f64.powi(-30);
+        let m = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else { coupling });
+        let cg = BlockPreconditionedCg::new(m.clone(), 1, 1).expect("positive definite");
+        let b = Mat::from_fn(2, 1, |i, _| if i == 0 { 1.0 } else { -1.0 });
+        assert!(matches!(
+            cg.refined(b.as_ref(), 1e-10, MAX_ITERATIONS),
+            Err(IterationFailure::NotPositiveDefinite { iteration: 1 })
+        ));
+        let solution = cg
+            .solve(b.as_ref(), 1e-10, MAX_ITERATIONS)
+            .expect("converges");
+        let residual = &b - &m * &solution.x;
+        assert!(residual.norm_l2() <= 1e-10 * b.norm_l2());
+        let exact = 1.0 / (1.0 - coupling);
+        assert!((solution.x[(0, 0)] - exact).abs() <= 1e-6 * exact);
     }
 }

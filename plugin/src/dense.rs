@@ -2,7 +2,8 @@
 //! (faer), and small kernels for the per-pair work of the near field, where a general
 //! library's set-up cost exceeds the arithmetic (a 22x22 inverse is about 5 000 flops),
 //! and the SIMD products of the reused factorisation's iterations (symmetric matrix times
-//! vector from the lower triangle, dot product).
+//! vector from the lower triangle, dot product); [`rounded_lower`]: the lower triangle in
+//! single precision for the products of conjugate gradients.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
@@ -13,6 +14,10 @@ use faer::linalg::triangular_solve::{
 use faer::{get_global_parallelism, Conj, Mat, MatMut, MatRef, Par};
 use nalgebra::SMatrix;
 use rayon::prelude::*;
+
+pub mod rounded_lower;
+
+pub use rounded_lower::RoundedLower;
 
 /// The Cholesky factor `L` of a symmetric positive definite matrix, `A = L L^T`, computed
 /// in place (faer, parallel); `A^-1` is applied by two triangular solves and never formed.

@@ -18,9 +18,12 @@ use super::near_field::{
 };
 use super::reused_factorisation::ReferenceParts;
 use crate::conjugate_gradients::SpdSolver;
+use crate::dense::RoundedLower;
 use crate::geometry::{Configuration, GeometryError};
 use crate::mobility::grand_mobility_lower;
-use crate::multipole::{galerkin_bytes, MultipoleFarField};
+use crate::multipole::{
+    galerkin_bytes, MultipoleFarField, ITERATIVE_FROM as MULTIPOLE_ITERATIVE_FROM,
+};
 use crate::periodic::{EwaldInfo, PeriodicError};
 use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
@@ -182,23 +185,31 @@ fn grand_iterates(unknowns: usize, bodies: usize) -> bool {
 
 /// Peak bytes of the dense solve of `spheres` spheres in `bodies` bodies: the far-field
 /// matrix, factored in place (for the multipole rung its Galerkin matrix; when solved
-/// iteratively also the factored coarse part and the conjugate gradients' eight vectors
-/// per column), the rigid map `Sigma` and its solved copy (`dof N x 6 B` each) and the
+/// iteratively also its triangle rounded to single precision, the factored coarse part and
+/// the conjugate gradients' eight vectors per column), the rigid map `Sigma` and its solved copy (`dof N x 6 B` each) and the
 /// `6 B x 6 B` body resistance.
 pub fn dense_peak_bytes(model: Model, spheres: usize, bodies: usize) -> usize {
     let double = std::mem::size_of::<f64>();
     let (unknowns, matrix, vectors) = match model.multipole_order() {
-        Some(order) => (
-            spheres * crate::multipole::unknowns_per_sphere(order),
-            galerkin_bytes(spheres, order) + (9 * spheres).pow(2) * double,
-            8,
-        ),
+        Some(order) => {
+            let unknowns = spheres * crate::multipole::unknowns_per_sphere(order);
+            let rounded = match unknowns >= MULTIPOLE_ITERATIVE_FROM {
+                true => RoundedLower::bytes_for(unknowns),
+                false => 0,
+            };
+            (
+                unknowns,
+                galerkin_bytes(spheres, order) + (9 * spheres).pow(2) * double + rounded,
+                8,
+            )
+        }
         None => {
             let unknowns = spheres * model.truncation().dof();
             match grand_iterates(unknowns, bodies) {
                 true => (
                     unknowns,
-                    (unknowns.pow(2) + (GRAND_COARSE_PER_SPHERE * spheres).pow(2)) * double,
+                    (unknowns.pow(2) + (GRAND_COARSE_PER_SPHERE * spheres).pow(2)) * double
+                        + RoundedLower::bytes_for(unknowns),
                     8,
                 ),
                 false => (unknowns, unknowns.pow(2) * double, 2),

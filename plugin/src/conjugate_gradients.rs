@@ -93,9 +93,9 @@ impl BlockPreconditionedCg {
     /// Takes the assembled lower triangle (order a multiple of `per_sphere`; every sphere's
     /// diagonal block the same, and without coupling between its coarse and other
     /// unknowns, as one sphere's self-mobility and self-Galerkin blocks are: otherwise the
-    /// preconditioner is not symmetric and the iterations can stall) and factors its coarse part and the one-sphere block; fails
-    /// with the first non-positive pivot of the coarse factor, or 0 if the one-sphere block
-    /// is not positive definite.
+    /// preconditioner is not symmetric and the iterations can stall; both checked in debug
+    /// builds) and factors its coarse part and the one-sphere block; fails with the first non-positive pivot of the
+    /// coarse factor, or 0 if the one-sphere block is not positive definite.
     pub fn new(
         lower: Mat<f64>,
         per_sphere: usize,
@@ -121,6 +121,10 @@ impl BlockPreconditionedCg {
         debug_assert!(
             (1..spheres).all(|s| block(s) == own),
             "equal spheres have equal diagonal blocks"
+        );
+        debug_assert!(
+            (0..kc).all(|a| (kc..k).all(|b| own[(a, b)].abs() <= 1e-12 * own.amax())),
+            "a sphere's own block couples its coarse and other unknowns"
         );
         let own_inverse = own.cholesky().ok_or(0usize)?.inverse();
         let coarse = DenseCholesky::factor(coarse)?;

@@ -336,15 +336,16 @@ mod tests {
     }
 
     /// Exactly representable entries and right-hand sides of small integers: the rounded
-    /// product must equal the full product exactly, for every order around the chunk and
-    /// thread boundaries and every block width (a lost chunk, lane, column or block shows).
+    /// product must equal the full product exactly, for every order around the chunk,
+    /// block and thread boundaries and every block width (a lost chunk, lane, column or
+    /// block of right-hand sides shows).
     #[test]
     fn product_of_representable_entries_is_exact() {
         let mut rng = Rng::new(7);
         for n in [1, 2, 3, 4, 5, 7, 8, 9, 13, 17, 127, 128, 129, 600] {
             let a = symmetric(n, &mut rng, true);
             let rounded = RoundedLower::new(&a);
-            for columns in [1, 5, 6, 7, 13] {
+            for columns in [1, 2, 3, 4, 5, 6, 7, 13] {
                 let x = Mat::from_fn(n, columns, |i, c| ((i * 7 + c * 3) % 11) as f64 - 5.0);
                 let mut y = Mat::<f64>::zeros(n, columns);
                 rounded.times_columns(x.as_ref(), y.as_mut());

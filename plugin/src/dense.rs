@@ -86,6 +86,14 @@ fn parallelism(n: usize) -> Par {
     }
 }
 
+/// Threads of a product with a matrix of order `n`: one below [`PARALLEL_FROM`], else all.
+fn product_threads(n: usize) -> usize {
+    match n < PARALLEL_FROM {
+        true => 1,
+        false => rayon::current_num_threads().max(1),
+    }
+}
+
 /// `y = A x` for a symmetric `A` of which only the lower triangle (diagonal included) is
 /// read ([`symmetric_lower_times_columns`] with one column).
 pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
@@ -113,10 +121,7 @@ pub fn symmetric_lower_times_columns(lower: &Mat<f64>, x: MatRef<'_, f64>, mut y
         x.nrows() == n && y.nrows() == n && x.ncols() == y.ncols(),
         "symmetric product: wrong shape"
     );
-    let threads = match n < PARALLEL_FROM {
-        true => 1,
-        false => rayon::current_num_threads().max(1),
-    };
+    let threads = product_threads(n);
     let x = x.to_owned();
     let columns = x.ncols();
     let partial: Vec<Vec<f64>> = if threads == 1 {

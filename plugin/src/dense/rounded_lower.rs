@@ -16,7 +16,7 @@
 //! per segment gives both halves of the symmetric product: `y_i += a_ij x_j` over its rows
 //! and `y_j += sum_i a_ij x_i` over the same rows count the diagonal once, half in each.
 
-use super::PARALLEL_FROM;
+use super::product_threads;
 use faer::{Mat, MatMut, MatRef};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -136,10 +136,7 @@ impl RoundedLower {
             x.nrows() == n && y.nrows() == n && x.ncols() == y.ncols(),
             "rounded symmetric product: wrong shape"
         );
-        let threads = match n < PARALLEL_FROM {
-            true => 1,
-            false => rayon::current_num_threads().max(1),
-        };
+        let threads = product_threads(n);
         let blocks = self.block_starts.len() - 1;
         let total = self.chunks.len() as f64;
         let mut ranges: Vec<Range<usize>> = Vec::with_capacity(threads);

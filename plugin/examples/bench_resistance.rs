@@ -9,6 +9,10 @@
 //! - `friction-factored` / `friction-iterative`: the far field's body friction
 //!   `Sigma^T M^-1 Sigma` (assembly included) by the Cholesky factor and by conjugate
 //!   gradients, whatever the size: the two routes of `GRAND_ITERATIVE_FROM`;
+//! - `product-double` / `product-single`: one product of that matrix's lower triangle with
+//!   six columns (`n = 11 N`), in double precision and rounded to single precision: the
+//!   step of the conjugate gradients (the single-precision case is skipped with a message
+//!   on a processor without AVX2 and FMA);
 //! - `cholesky-faer`: faer's factorisation alone of that matrix (order `n = 11 N`), with its
 //!   rate in GFLOP/s (`n^3 / 3` flops);
 //! - `dgemm-faer`: faer's `n x n` matrix product at the same `n` (`2 n^3` flops), this
@@ -26,7 +30,7 @@ mod common;
 use common::{best_of, peak_memory_mib};
 
 use easd::conjugate_gradients::SpdSolver;
-use easd::dense::DenseCholesky;
+use easd::dense::{symmetric_lower_times_columns, DenseCholesky, RoundedLower};
 use easd::geometry::{random_cluster, Configuration};
 use easd::mobility::{grand_mobility, grand_mobility_lower, Truncation};
 use easd::rigid::RigidMap;
@@ -66,6 +70,8 @@ fn child(case: &str, n: usize, repeats: usize) {
         _ => {
             let seconds = if let Some(solver) = case.strip_prefix("far-field-") {
                 far_field_seconds(solver, &positions, repeats)
+            } else if let Some(precision) = case.strip_prefix("product-") {
+                product_seconds(precision == "single", &positions, repeats)
             } else if let Some(route) = case.strip_prefix("friction-") {
                 friction_seconds(route == "iterative", &positions, repeats)
             } else if let Some(model) = case.strip_suffix("-mobility") {
@@ -115,6 +121,26 @@ fn far_field_seconds(solver: &str, positions: &[Vector3<f64>], repeats: usize) -
             dense.cholesky().is_some()
         }),
     }
+}
+
+/// One product of the F/T/S grand mobility's lower triangle with six columns, from the
+/// triangle rounded to single precision with `single`, best of `repeats` (the rounding not
+/// timed).
+fn product_seconds(single: bool, positions: &[Vector3<f64>], repeats: usize) -> f64 {
+    let lower = grand_mobility_lower(positions, Truncation::Fts);
+    let n = lower.nrows();
+    let x = faer::Mat::<f64>::from_fn(n, 6, |i, c| ((i * 7 + c * 3) % 11) as f64 - 5.0);
+    let mut y = faer::Mat::<f64>::zeros(n, 6);
+    if !single {
+        return best_of(repeats, || {
+            symmetric_lower_times_columns(&lower, x.as_ref(), y.as_mut())
+        });
+    }
+    let Some(rounded) = RoundedLower::new(&lower) else {
+        eprintln!("product-single: no AVX2 and FMA on this processor, skipped");
+        return f64::NAN;
+    };
+    best_of(repeats, || rounded.times_columns(x.as_ref(), y.as_mut()))
 }
 
 /// The far-field body friction `Sigma^T M^-1 Sigma` of one body (F/T/S, assembly included)
@@ -195,6 +221,8 @@ fn main() {
         "far-field-nalgebra",
         "friction-factored",
         "friction-iterative",
+        "product-double",
+        "product-single",
         "cholesky-faer",
         "dgemm-faer",
     ] {

@@ -29,7 +29,8 @@
 //! shrinks the error by about `2^-24 cond(M)`; should one fail to halve the true residual,
 //! or the rounded matrix break down, the whole solve is repeated in double precision, so
 //! the answer (and any failure reported) is always that of `M` itself. `X` and `R` are
-//! those of `M`: the variational estimate's error stays `E^T M E`.
+//! those of `M`: the variational estimate's error stays `E^T M E`. A processor without
+//! AVX2 and FMA has no rounded copy and iterates in double precision from the start.
 
 use crate::dense::{symmetric_lower_times_columns, DenseCholesky, RoundedLower};
 use faer::{Mat, MatMut, MatRef};
@@ -67,8 +68,9 @@ pub enum IterationFailure {
 pub struct BlockPreconditionedCg {
     /// Lower triangle of `M` (sphere-major, `K` unknowns per sphere).
     lower: Mat<f64>,
-    /// The same rounded to single precision, for the iterations' products.
-    rounded: RoundedLower,
+    /// The same rounded to single precision, for the iterations' products (where the
+    /// processor has the instructions for it; otherwise they use `lower`).
+    rounded: Option<RoundedLower>,
     /// Unknowns per sphere, `K`.
     per_sphere: usize,
     /// Unknowns per sphere of the exact (coarse) level, `K_c`: the first of each block.
@@ -173,24 +175,30 @@ impl BlockPreconditionedCg {
 
     /// Solves `M X = B` column by column (the products blocked over the columns) to
     /// relative residual `tolerance` in every column, from `X = 0`, in at most
-    /// `max_iterations`: on the rounded matrix with refinement, or if that fails in double
-    /// precision (module docs). A column stops changing once it has converged.
+    /// `max_iterations`: on the rounded matrix with refinement, or if that fails (or the
+    /// processor has no rounded copy) in double precision (module docs). A column stops changing once it has converged.
     pub fn solve(
         &self,
         b: MatRef<'_, f64>,
         tolerance: f64,
         max_iterations: usize,
     ) -> Result<IterativeSolution, IterationFailure> {
-        self.refined(b, tolerance, max_iterations)
+        let exact = || {
+            self.iterate(b.to_owned(), b, tolerance, max_iterations, &|p, q| {
+                symmetric_lower_times_columns(&self.lower, p, q)
+            })
+        };
+        let Some(rounded) = &self.rounded else {
+            return exact();
+        };
+        self.refined(rounded, b, tolerance, max_iterations)
             .or_else(|failure| {
                 tracing::debug!(
                     ?failure,
                     unknowns = b.nrows(),
                     "single-precision iterations failed; solving in double precision"
                 );
-                self.iterate(b.to_owned(), b, tolerance, max_iterations, &|p, q| {
-                    symmetric_lower_times_columns(&self.lower, p, q)
-                })
+                exact()
             })
     }
 
@@ -198,6 +206,7 @@ impl BlockPreconditionedCg {
     /// within `tolerance`; fails if a restart does not halve it.
     fn refined(
         &self,
+        rounded: &RoundedLower,
         b: MatRef<'_, f64>,
         tolerance: f64,
         max_iterations: usize,
@@ -213,7 +222,7 @@ impl BlockPreconditionedCg {
                 b,
                 tolerance,
                 max_iterations - iterations,
-                &|p, q| self.rounded.times_columns(p, q),
+                &|p, q| rounded.times_columns(p, q),
             )?;
             iterations += correction.iterations;
             x += &correction.x;
@@ -463,8 +472,11 @@ mod tests {
         let n = m.nrows();
         let b = Mat::from_fn(n, 7, |_, _| rng.uniform() - 0.5);
         let cg = BlockPreconditionedCg::new(m.clone(), 3, 1).expect("positive definite");
+        let Some(rounded) = &cg.rounded else {
+            return; // No AVX2: no rounded copy (dense::rounded_lower's tests).
+        };
         let solution = cg
-            .refined(b.as_ref(), 1e-12, MAX_ITERATIONS)
+            .refined(rounded, b.as_ref(), 1e-12, MAX_ITERATIONS)
             .expect("converges");
         let residual = &b - &m * &solution.x;
         for c in 0..b.ncols() {
@@ -487,10 +499,12 @@ mod tests {
         let m = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else { coupling });
         let cg = BlockPreconditionedCg::new(m.clone(), 1, 1).expect("positive definite");
         let b = Mat::from_fn(2, 1, |i, _| if i == 0 { 1.0 } else { -1.0 });
-        assert!(matches!(
-            cg.refined(b.as_ref(), 1e-10, MAX_ITERATIONS),
-            Err(IterationFailure::NotPositiveDefinite { iteration: 1 })
-        ));
+        if let Some(rounded) = &cg.rounded {
+            assert!(matches!(
+                cg.refined(rounded, b.as_ref(), 1e-10, MAX_ITERATIONS),
+                Err(IterationFailure::NotPositiveDefinite { iteration: 1 })
+            ));
+        }
         let solution = cg
             .solve(b.as_ref(), 1e-10, MAX_ITERATIONS)
             .expect("converges");

@@ -3,7 +3,9 @@
 //! triangle, and the products are memory-bound (docs/performance.md). Entries are widened
 //! to double precision as they are read and every sum is formed in double precision, so
 //! the product is exactly `A~ x` (to double-precision rounding) for the symmetric matrix
-//! `A~` of the rounded entries, `|A~ - A| <= 2^-24 |A|` entrywise.
+//! `A~` of the rounded entries, `|A~ - A| <= 2^-24 |A|` entrywise. The copy exists only on
+//! processors with AVX2 and FMA ([`RoundedLower::new`] is `None` elsewhere): without them
+//! its product would be no faster than the double-precision one, which callers use instead.
 //!
 //! Layout: chunks of four rows, in row blocks of 32 chunks (128 rows), each
 //! block holding the segments of every column that reaches it, column after column. A
@@ -37,8 +39,24 @@ const RHS_BLOCK: usize = 6;
 /// Rows `4k .. 4k + 4` of `R` right-hand sides (or products).
 type Rows<const R: usize> = [[f64; CHUNK]; R];
 
+/// Proof that the processor has the instructions of the product: AVX2 with FMA.
+#[cfg(target_arch = "x86_64")]
+type Instructions = pulp::x86::V3;
+/// No other target has the product (uninhabited).
+#[cfg(not(target_arch = "x86_64"))]
+type Instructions = std::convert::Infallible;
+
+/// The product's instructions, if this processor has them.
+fn instructions() -> Option<Instructions> {
+    #[cfg(target_arch = "x86_64")]
+    return pulp::x86::V3::try_new();
+    #[cfg(not(target_arch = "x86_64"))]
+    return None;
+}
+
 /// A symmetric matrix's lower triangle in single precision (module docs).
 pub struct RoundedLower {
+    simd: Instructions,
     order: usize,
     /// Where each row block starts in `chunks`, and the end of the last.
     block_starts: Vec<usize>,
@@ -72,8 +90,9 @@ fn block_starts(n: usize) -> Vec<usize> {
 
 impl RoundedLower {
     /// Rounds the lower triangle (diagonal included) of `lower`; its upper triangle is not
-    /// read.
-    pub fn new(lower: &Mat<f64>) -> Self {
+    /// read. `None` on a processor without AVX2 and FMA.
+    pub fn new(lower: &Mat<f64>) -> Option<Self> {
+        let simd = instructions()?;
         let n = lower.nrows();
         assert_eq!(n, lower.ncols(), "rounded triangle: square matrix");
         let row_chunks = n.div_ceil(CHUNK);
@@ -109,11 +128,12 @@ impl RoundedLower {
                     }
                 }
             });
-        Self {
+        Some(Self {
+            simd,
             order: n,
             block_starts,
             chunks,
-        }
+        })
     }
 
     /// Bytes held: four per stored entry.
@@ -121,10 +141,16 @@ impl RoundedLower {
         std::mem::size_of_val(self.chunks.as_slice())
     }
 
-    /// Bytes of the rounded triangle of a matrix of order `n`, before building it.
+    /// Bytes of the rounded triangle of a matrix of order `n`, before building it (0 where
+    /// [`RoundedLower::new`] builds none).
     pub fn bytes_for(n: usize) -> usize {
-        block_starts(n)[n.div_ceil(CHUNK).div_ceil(BLOCK_CHUNKS)]
-            * std::mem::size_of::<[f32; CHUNK]>()
+        match instructions() {
+            Some(_) => {
+                block_starts(n)[n.div_ceil(CHUNK).div_ceil(BLOCK_CHUNKS)]
+                    * std::mem::size_of::<[f32; CHUNK]>()
+            }
+            None => 0,
+        }
     }
 
     /// `Y = A~ X`: one pass over the triangle for every six columns of `X`. From order 512
@@ -210,45 +236,27 @@ impl RoundedLower {
         }
     }
 
-    /// Calls `f` with every stored segment of row blocks `blocks`, in storage order: the
-    /// chunks, the column `j` and the chunks of rows they cover.
-    #[inline(always)]
-    fn for_each_segment(
-        &self,
-        blocks: Range<usize>,
-        mut f: impl FnMut(&[[f32; CHUNK]], usize, Range<usize>),
-    ) {
-        let row_chunks = self.order.div_ceil(CHUNK);
-        for block in blocks {
-            let mut at = self.block_starts[block];
-            for j in block_columns(block, self.order) {
-                let rows = segment(block, j, row_chunks);
-                let stored = &self.chunks[at..at + rows.len()];
-                at += rows.len();
-                f(stored, j, rows);
-            }
-        }
-    }
-
-    /// Adds the products of row blocks `blocks` with `x` to `y` (both interleaved): on
-    /// AVX2 with FMA where the processor has them, otherwise the same arithmetic in scalar
-    /// code.
+    /// Adds the products of row blocks `blocks` with `x` to `y` (both interleaved), segment
+    /// after segment in storage order.
     fn add_blocks<const R: usize>(&self, blocks: Range<usize>, x: &[Rows<R>], y: &mut [Rows<R>]) {
+        #[cfg(not(target_arch = "x86_64"))]
+        match self.simd {}
         #[cfg(target_arch = "x86_64")]
-        if let Some(simd) = pulp::x86::V3::try_new() {
-            simd.vectorize(
-                #[inline(always)]
-                || {
-                    self.for_each_segment(blocks, |stored, j, rows| {
-                        segment_times_v3(simd, stored, j, rows, x, y)
-                    })
-                },
-            );
-            return;
-        }
-        self.for_each_segment(blocks, |stored, j, rows| {
-            segment_times_scalar(stored, j, rows, x, y)
-        });
+        self.simd.vectorize(
+            #[inline(always)]
+            || {
+                let row_chunks = self.order.div_ceil(CHUNK);
+                for block in blocks {
+                    let mut at = self.block_starts[block];
+                    for j in block_columns(block, self.order) {
+                        let rows = segment(block, j, row_chunks);
+                        let stored = &self.chunks[at..at + rows.len()];
+                        at += rows.len();
+                        segment_times(self.simd, stored, j, rows, x, y);
+                    }
+                }
+            },
+        );
     }
 }
 
@@ -257,7 +265,7 @@ impl RoundedLower {
 /// right-hand sides.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn segment_times_v3<const R: usize>(
+fn segment_times<const R: usize>(
     simd: pulp::x86::V3,
     stored: &[[f32; CHUNK]],
     j: usize,
@@ -278,32 +286,6 @@ fn segment_times_v3<const R: usize>(
     }
     for c in 0..R {
         let dot: [f64; CHUNK] = cast(dots[c]);
-        y[own][c][lane] += (dot[0] + dot[1]) + (dot[2] + dot[3]);
-    }
-}
-
-/// [`segment_times_v3`] in scalar code.
-fn segment_times_scalar<const R: usize>(
-    stored: &[[f32; CHUNK]],
-    j: usize,
-    rows: Range<usize>,
-    x: &[Rows<R>],
-    y: &mut [Rows<R>],
-) {
-    let (own, lane) = (j / CHUNK, j % CHUNK);
-    let broadcast: [f64; R] = std::array::from_fn(|c| x[own][c][lane]);
-    let mut dots = [[0.0; CHUNK]; R];
-    for ((a, xs), ys) in stored.iter().zip(&x[rows.clone()]).zip(&mut y[rows]) {
-        for c in 0..R {
-            for l in 0..CHUNK {
-                let entry = f64::from(a[l]);
-                ys[c][l] += entry * broadcast[c];
-                dots[c][l] += entry * xs[c][l];
-            }
-        }
-    }
-    for c in 0..R {
-        let dot = dots[c];
         y[own][c][lane] += (dot[0] + dot[1]) + (dot[2] + dot[3]);
     }
 }
@@ -341,7 +323,9 @@ mod tests {
         let mut rng = Rng::new(7);
         for n in [1, 2, 3, 4, 5, 7, 8, 9, 13, 17, 127, 128, 129, 600] {
             let a = symmetric(n, &mut rng, true);
-            let rounded = RoundedLower::new(&a);
+            let Some(rounded) = RoundedLower::new(&a) else {
+                return; // No AVX2: no copy (`the_copy_exists_where_its_instructions_do`).
+            };
             for columns in [1, 2, 3, 4, 5, 6, 7, 13] {
                 let x = Mat::from_fn(n, columns, |i, c| ((i * 7 + c * 3) % 11) as f64 - 5.0);
                 let mut y = Mat::<f64>::zeros(n, columns);
@@ -359,7 +343,9 @@ mod tests {
         let mut rng = Rng::new(11);
         let n = 530;
         let a = symmetric(n, &mut rng, false);
-        let rounded = RoundedLower::new(&a);
+        let Some(rounded) = RoundedLower::new(&a) else {
+            return; // No AVX2: no copy (`the_copy_exists_where_its_instructions_do`).
+        };
         let x = Mat::from_fn(n, 6, |_, _| rng.uniform() - 0.5);
         let mut y = Mat::<f64>::zeros(n, 6);
         rounded.times_columns(x.as_ref(), y.as_mut());
@@ -380,29 +366,14 @@ mod tests {
         assert_eq!(rounded.bytes(), RoundedLower::bytes_for(n));
     }
 
-    /// The scalar kernel (machines without AVX2) gives the same sums as the vector one.
+    /// The copy exists exactly where its instructions do, and the memory guard's count
+    /// follows it (none where there is no copy).
     #[test]
-    fn scalar_and_vector_kernels_agree() {
-        let mut rng = Rng::new(3);
-        let n = 301;
-        let a = symmetric(n, &mut rng, false);
+    fn the_copy_exists_where_its_instructions_do() {
+        let a = symmetric(9, &mut Rng::new(3), false);
         let rounded = RoundedLower::new(&a);
-        let x: Vec<Rows<3>> = (0..n.div_ceil(CHUNK))
-            .map(|_| std::array::from_fn(|_| std::array::from_fn(|_| rng.uniform() - 0.5)))
-            .collect();
-        let mut scalar = vec![[[0.0; CHUNK]; 3]; x.len()];
-        let blocks = 0..rounded.block_starts.len() - 1;
-        rounded.for_each_segment(blocks.clone(), |stored, j, rows| {
-            segment_times_scalar(stored, j, rows, &x, &mut scalar)
-        });
-        let mut dispatched = vec![[[0.0; CHUNK]; 3]; x.len()];
-        rounded.add_blocks(blocks, &x, &mut dispatched);
-        for (s, d) in scalar.iter().zip(&dispatched) {
-            for c in 0..3 {
-                for l in 0..CHUNK {
-                    assert!((s[c][l] - d[c][l]).abs() <= 1e-13 * (1.0 + s[c][l].abs()));
-                }
-            }
-        }
+        assert_eq!(rounded.is_some(), instructions().is_some());
+        let bytes = rounded.as_ref().map_or(0, RoundedLower::bytes);
+        assert_eq!(bytes, RoundedLower::bytes_for(9));
     }
 }

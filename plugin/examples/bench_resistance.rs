@@ -18,7 +18,8 @@
 //! - `dgemm-faer`: faer's `n x n` matrix product at the same `n` (`2 n^3` flops), this
 //!   machine's dense rate: the figure of merit of the factorisation is its share of it.
 //!
-//! Times are the best of REPEATS runs in a warm process.
+//! Times are the best of REPEATS runs in a warm process, computed on a pool thread
+//! ([`easd::workers`]) as the service and the command line compute.
 //!
 //! `cargo run --release -p easd --example bench_resistance [-- N1,N2,... [REPEATS]]`
 //!
@@ -203,7 +204,9 @@ fn resistance_seconds(case: &str, positions: Vec<Vector3<f64>>, repeats: usize) 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.get(1).map(String::as_str) == Some("--child") {
-        child(&args[2], args[3].parse().unwrap(), args[4].parse().unwrap());
+        // On a pool thread, as the service and the command line compute (easd::workers).
+        let workers = easd::workers::Workers::new("bench").expect("a thread pool");
+        workers.run(|| child(&args[2], args[3].parse().unwrap(), args[4].parse().unwrap()));
         return;
     }
     let sizes: Vec<usize> = args

@@ -11,7 +11,8 @@
 //! [`dynamics`] (time stepping, contacts, settling). Above the engine: [`render`]
 //! (charts and pictures), [`studies`] (study code behind documented figures), [`cli`]
 //! (the `easd` command line) and [`service`] (the co-simulation service). [`prelude`]
-//! holds the types most programs start from.
+//! holds the types most programs start from; [`workers`] the thread pool a whole
+//! computation runs on (the service's workers and the command line compute so).
 //!
 //! The drag of a doublet of touching spheres, free to rotate, against that of two
 //! isolated spheres (`2` in engine units):
@@ -55,3 +56,4 @@ pub mod service;
 pub mod stokesian;
 pub mod studies;
 pub mod tensor;
+pub mod workers;

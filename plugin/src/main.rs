@@ -6,7 +6,12 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = easd::cli::Cli::parse();
-    match easd::cli::run(&cli) {
+    // The computation runs on a pool thread (`easd::workers`); without a pool, here.
+    let outcome = match easd::workers::Workers::new("easd") {
+        Ok(workers) => workers.run(|| easd::cli::run(&cli)),
+        Err(_) => easd::cli::run(&cli),
+    };
+    match outcome {
         Ok(text) => {
             // A reader that stops early (`easd ... | head`) closes the pipe: that is not an
             // error of the command, so a failed write ends quietly.

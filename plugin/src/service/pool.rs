@@ -1,5 +1,8 @@
 //! The service's workers: a fixed number of threads, each answering one request at a time
-//! with the shared [`Engine`], so that one long request does not hold up the others.
+//! with the shared [`Engine`], so that one long request does not hold up the others. Each
+//! computes its requests on a thread pool of its own ([`Workers`]): their serial parts then
+//! share no core with spinning pool threads, and one request's parallel parts never wait
+//! behind another's.
 //!
 //! The pool knows nothing of iceoryx2 (its ports stay on the serving thread,
 //! [`super::serve`]): a [`Job`] carries a copy of the request header and entries, a
@@ -14,6 +17,7 @@
 //! same whatever else runs.
 
 use super::engine::{Engine, Interruption, Reply};
+use crate::workers::Workers;
 use easd_protocol::{RequestHeader, WireEntry};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender};
@@ -78,9 +82,20 @@ impl Pool {
                 Arc::clone(&wake),
                 Arc::clone(&stop),
             );
+            let own_threads =
+                Workers::new(&format!("easd-worker-{k}")).map_err(std::io::Error::other)?;
             let thread = std::thread::Builder::new()
                 .name(format!("easd-worker-{k}"))
-                .spawn(move || work(&queue, &engine, &done_tx, wake.as_ref(), &stop))?;
+                .spawn(move || {
+                    work(
+                        &queue,
+                        &engine,
+                        &own_threads,
+                        &done_tx,
+                        wake.as_ref(),
+                        &stop,
+                    )
+                })?;
             threads.push(thread);
         }
         Ok(Self {
@@ -156,6 +171,7 @@ impl Drop for Pool {
 fn work(
     queue: &Mutex<Receiver<Job>>,
     engine: &Engine,
+    workers: &Workers,
     done: &Sender<Done>,
     wake: &(dyn Fn() + Send + Sync),
     stop: &AtomicBool,
@@ -185,7 +201,8 @@ fn work(
                 None
             }
         };
-        let reply = engine.handle_watched(&header, &entries, &mut out, &interrupted);
+        let reply =
+            workers.run(|| engine.handle_watched(&header, &entries, &mut out, &interrupted));
         if done
             .send(Done {
                 ticket,

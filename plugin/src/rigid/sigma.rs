@@ -99,6 +99,38 @@ impl RigidMap {
         block
     }
 
+    /// `P_a^T B P_b` for the 6x6 block `B` coupling spheres `a` and `b` (rows of `a`,
+    /// columns of `b`) and their [`Self::sphere_block`]s `P = [[I, -[r]x], [0, I]]`: with
+    /// `B = [[A, B'], [C, D]]` and `X = B' - A [r_b]x`, it is
+    /// `[[A, X], [[r_a]x A + C, [r_a]x X + D - C [r_b]x]]`, four 3x3 products with cross
+    /// matrices instead of two 6x6 products.
+    pub fn project_pair_block<S>(
+        &self,
+        a: usize,
+        b: usize,
+        block: &nalgebra::Matrix<f64, nalgebra::U6, nalgebra::U6, S>,
+    ) -> nalgebra::Matrix6<f64>
+    where
+        S: nalgebra::storage::Storage<f64, nalgebra::U6, nalgebra::U6>,
+    {
+        let (ra, rb) = (cross_matrix(&self.arms[a]), cross_matrix(&self.arms[b]));
+        let quarter = |row: usize, column: usize| -> Matrix3<f64> {
+            block.fixed_view::<3, 3>(row, column).into_owned()
+        };
+        let (a_, b_, c_, d_) = (quarter(0, 0), quarter(0, 3), quarter(3, 0), quarter(3, 3));
+        let x = b_ - a_ * rb;
+        let mut projected = nalgebra::Matrix6::zeros();
+        projected.fixed_view_mut::<3, 3>(0, 0).copy_from(&a_);
+        projected.fixed_view_mut::<3, 3>(0, 3).copy_from(&x);
+        projected
+            .fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(ra * a_ + c_));
+        projected
+            .fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(ra * x + d_ - c_ * rb));
+        projected
+    }
+
     /// `Sigma` as a dense matrix (the right-hand side of the far-field solve).
     pub fn dense(&self) -> Mat<f64> {
         let mut m = Mat::zeros(self.nrows(), self.ncols());
@@ -123,6 +155,20 @@ pub fn cross_matrix(r: &Vector3<f64>) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_projected_pair_block_is_the_product_with_the_sphere_blocks() {
+        let rigid = map();
+        let block = nalgebra::Matrix6::from_fn(|i, j| ((3 * i + 7 * j) % 11) as f64 - 4.5);
+        for (a, b) in [(0, 1), (1, 0), (1, 1), (0, 2), (2, 1)] {
+            let direct = rigid.sphere_block(a).transpose() * block * rigid.sphere_block(b);
+            let projected = rigid.project_pair_block(a, b, &block);
+            assert!(
+                (projected - direct).abs().max() <= 1e-13 * direct.abs().max(),
+                "{a} {b}"
+            );
+        }
+    }
 
     fn map() -> RigidMap {
         let pos = [

@@ -70,8 +70,7 @@ impl BlockTriangular {
                         continue;
                     }
                     let block = pair.ft.fixed_view::<6, 6>(FT_DOF * sa, FT_DOF * sb);
-                    blocks[body_of[a]] +=
-                        rigid.sphere_block(a).transpose() * block * rigid.sphere_block(b);
+                    blocks[body_of[a]] += rigid.project_pair_block(a, b, &block);
                 }
             }
         }

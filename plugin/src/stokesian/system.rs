@@ -276,7 +276,6 @@ pub(crate) fn projected_near_field(rigid: &RigidMap, pairs: &[PairCorrection]) -
         .par_iter()
         .map(|pair| {
             let spheres = [pair.i, pair.j];
-            let arms = spheres.map(|a| rigid.sphere_block(a));
             std::array::from_fn(|k| {
                 let (sa, sb) = (k / 2, k % 2);
                 let block = pair.ft.fixed_view::<6, 6>(FT_DOF * sa, FT_DOF * sb);
@@ -284,7 +283,7 @@ pub(crate) fn projected_near_field(rigid: &RigidMap, pairs: &[PairCorrection]) -
                 (
                     body_of[a],
                     body_of[b],
-                    arms[sa].transpose() * block * arms[sb],
+                    rigid.project_pair_block(a, b, &block),
                 )
             })
         })

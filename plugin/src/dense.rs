@@ -30,7 +30,7 @@ impl DenseCholesky {
     /// non-positive pivot.
     pub fn factor(mut lower: Mat<f64>) -> Result<Self, usize> {
         let n = lower.nrows();
-        let par = parallelism(n);
+        let par = parallelism_from(n, PARALLEL_FACTOR_FROM);
         let mut buffer =
             MemBuffer::new(cholesky_in_place_scratch::<f64>(n, par, Default::default()));
         cholesky_in_place(
@@ -73,13 +73,23 @@ impl DenseCholesky {
     }
 }
 
-/// Below this order the factorisation and its solves run on one thread: the threads'
+/// Below this order the solves and the products run on one thread: the threads'
 /// synchronisation costs more than they save (measured on the main job's near groups,
 /// docs/performance.md).
 const PARALLEL_FROM: usize = 512;
 
+/// Below this order the factorisation runs on one thread. Computed on a pool thread
+/// ([`crate::workers`]), the parallel one is faster from here (order 286 to 440: 5-13 %,
+/// docs/performance.md, "Where the work runs").
+const PARALLEL_FACTOR_FROM: usize = 256;
+
 fn parallelism(n: usize) -> Par {
-    if n < PARALLEL_FROM {
+    parallelism_from(n, PARALLEL_FROM)
+}
+
+/// Every thread from order `from`, else one.
+fn parallelism_from(n: usize, from: usize) -> Par {
+    if n < from {
         Par::Seq
     } else {
         get_global_parallelism()

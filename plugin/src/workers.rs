@@ -5,8 +5,8 @@
 //! parts the pool's idle threads spin (yielding) for a while before they sleep, and so
 //! compete with the caller's serial work for the cores. Run on one of the pool's own
 //! threads instead, a computation's serial parts take a core that no spinning thread
-//! shares. On the project's 2-core machine the README main job took 6.9-7.5 s with its
-//! requests computed beside the pool and 5.4-5.8 s with them computed on it
+//! shares. On the project's 2-core machine the README main job took 6.5-7.2 s with its
+//! requests computed beside the pool and 5.3-6.3 s with them computed on it
 //! (docs/performance.md, "Where the work runs").
 
 /// A pool of threads of its own, on which a caller runs a whole computation (serial parts

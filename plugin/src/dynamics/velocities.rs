@@ -21,7 +21,8 @@ use crate::geometry::Configuration;
 use crate::mobility::Truncation;
 use crate::stokesian::{
     Boundary, FactoredReference, IterativeSd, IterativeSdOptions, SdError, SdOptions,
-    SequenceMobility, StokesianSystem, ITERATIVE_FROM_SPHERES, REUSE_FROM_UNKNOWNS,
+    SequenceMobility, SolutionHistory, StokesianSystem, ITERATIVE_FROM_SPHERES,
+    REUSE_FROM_UNKNOWNS,
 };
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -108,13 +109,14 @@ pub(crate) fn poses(scene: &Scene) -> Vec<Pose> {
 }
 
 /// What one run of evaluations carries from one solve to the next (RK stages and steps
-/// move the spheres little): for the matrix-free periodic solve the last solution of the
-/// coupled system, the next solve's starting point (GMRES stops on the same residual
-/// test); for the dense free-space solve the last far-field factorisation, the next
-/// configuration's preconditioner ([`SequenceMobility`]); and the work spent.
+/// move the spheres little): for the matrix-free periodic solve the last solutions of the
+/// coupled system, whose extrapolation to the next configuration starts its solve
+/// ([`SolutionHistory`]; GMRES stops on the same residual test); for the dense free-space
+/// solve the last far-field factorisation, the next configuration's preconditioner
+/// ([`SequenceMobility`]); and the work spent.
 #[derive(Default)]
 pub(crate) struct WarmStart {
-    last: Option<Vec<f64>>,
+    solved: SolutionHistory,
     reference: Option<FactoredReference>,
     /// GMRES iterations of every iterative solve so far.
     pub(crate) iterations: usize,
@@ -219,7 +221,7 @@ fn full_twists_from(
         .map(|b| !scene.held.contains(&b.label))
         .collect();
     let mut mobility = SceneMobility::new(&config, sd, iterative_from, &free, warm)?;
-    let mut xi = mobility.solve_warm(&DVector::from_vec(external), warm)?;
+    let mut xi = mobility.solve_warm(&DVector::from_vec(external), &config, sd, warm)?;
     let rows = contact_rows(scene, &config, &centroids, contact_distance, sd);
     if !rows.is_empty() {
         xi += constraint_correction(&mut mobility, &xi, &rows)?;
@@ -311,18 +313,30 @@ impl SceneMobility {
         })
     }
 
-    /// `R_body^-1 load`, a matrix-free solve started from `warm` (which then holds its
-    /// solution and counts its iterations).
+    /// `R_body^-1 load` at `config`, a matrix-free solve started from `warm`'s earlier
+    /// solutions extrapolated to it (`warm` then records its solution and counts its
+    /// iterations).
     fn solve_warm(
         &mut self,
         load: &DVector<f64>,
+        config: &Configuration,
+        sd: &SdOptions,
         warm: &mut WarmStart,
     ) -> Result<DVector<f64>, DynamicsError> {
         match self {
             Self::Iterative(solve) => {
-                let solution = solve.solve_from(load.as_slice(), warm.last.as_deref())?;
+                let centres = config.positions();
+                let guess = match sd.boundary {
+                    Boundary::Periodic { cell, .. } => {
+                        warm.solved.guess(centres, solve.unknowns(), |p, q| {
+                            cell.minimum_image(&(p - q))
+                        })
+                    }
+                    Boundary::Free => warm.solved.guess(centres, solve.unknowns(), |p, q| p - q),
+                };
+                let solution = solve.solve_from(load.as_slice(), guess.as_deref())?;
                 warm.iterations += solution.info.iterations;
-                warm.last = Some(solution.unknowns);
+                warm.solved.push(centres, &solution.unknowns);
                 Ok(DVector::from_vec(solution.xi))
             }
             _ => self.solve(load),

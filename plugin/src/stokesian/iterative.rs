@@ -241,6 +241,11 @@ impl IterativeSd {
         self.solve_from(external, None)
     }
 
+    /// Unknowns of the coupled system (the length of [`IterativeSolution::unknowns`]).
+    pub fn unknowns(&self) -> usize {
+        self.problem.len()
+    }
+
     /// [`Self::solve`] with GMRES started from `guess`, the [`IterativeSolution::unknowns`]
     /// of an earlier solve of the same bodies (ignored when its length differs). The stop
     /// test is the same, `|b - A x| <= tol |b|`, so the answer is as accurate as from zero;

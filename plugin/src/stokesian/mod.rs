@@ -17,6 +17,7 @@ mod model;
 mod near_field;
 mod principal_frame;
 mod reused_factorisation;
+mod solution_history;
 mod system;
 
 pub use auto::{
@@ -38,6 +39,7 @@ pub use near_field::{
     PairCorrection, PairEvaluation, PairFarField, FTS_CUTOFF, FT_CUTOFF,
 };
 pub use reused_factorisation::{FactoredReference, SequenceMobility, REUSE_FROM_UNKNOWNS};
+pub(crate) use solution_history::SolutionHistory;
 pub use system::{
     dense_peak_bytes, SdError, SdOptions, SphereLoads, StokesianSystem, GRAND_COARSE_PER_SPHERE,
     GRAND_ITERATIVE_FROM, MAX_DENSE_BYTES,

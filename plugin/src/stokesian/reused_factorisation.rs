@@ -30,11 +30,13 @@
 //! solve's to about that. When GMRES needs more than [`MAX_ITERATIONS`] (the configuration
 //! has moved too far from the reference), the configuration is factored afresh and becomes
 //! the reference; when it needed more than [`REFRESH_AFTER`], the next configuration is. A
-//! solve of the same load as the last one (the bodies' weights and torques) starts from
-//! the last block solution, which the small move changes little.
+//! solve of the same load as the last ones (the bodies' weights and torques) starts from
+//! their block solutions extrapolated to the new configuration ([`SolutionHistory`]), which
+//! leaves a residual second order in the move.
 
 use super::far_field::FarField;
 use super::iterative::GMRES_TOLERANCE;
+use super::solution_history::SolutionHistory;
 use super::system::{
     dense_peak_bytes, free_space_near_field, projected_near_field, SdError, SdOptions,
     MAX_DENSE_BYTES,
@@ -46,7 +48,7 @@ use crate::mobility::assemble_lower_into;
 use crate::periodic::{gmres, GmresOptions};
 use crate::rigid::RigidMap;
 use faer::Mat;
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector3};
 
 /// Scenes whose far field has at least this many unknowns `n` (spheres times 6 for F/T
 /// models, 11 for F/T/S) are solved with a reused factorisation by time stepping
@@ -90,9 +92,9 @@ pub struct FactoredReference {
     direct: Cholesky<f64, Dyn>,
     /// True once a solve needed more than [`REFRESH_AFTER`] iterations.
     stale: bool,
-    /// The last load solved for and its block solution `[f; xi]`: the next solve of the
-    /// same load starts from it (RK stages and steps change it little).
-    last: Option<(Vec<f64>, Vec<f64>)>,
+    /// The last load solved for and its block solutions `[f; xi]` at the last
+    /// configurations: the next solve of the same load starts from their extrapolation.
+    solved: Option<SolvedLoad>,
     /// A matrix of the far field's size to assemble the next configuration's `M` into.
     spare: Option<Mat<f64>>,
 }
@@ -117,9 +119,32 @@ impl FactoredReference {
             far_body: parts.far_body,
             direct,
             stale: false,
-            last: None,
+            solved: None,
             spare: None,
         }))
+    }
+
+    /// Records the block solution `x` of `load` at sphere centres `centres`; another load
+    /// than the last starts the history afresh.
+    fn record(&mut self, load: &[f64], centres: &[Vector3<f64>], x: &[f64]) {
+        match &mut self.solved {
+            Some(solved) if same_load(&solved.load, load) => solved.history.push(centres, x),
+            _ => {
+                let mut history = SolutionHistory::new();
+                history.push(centres, x);
+                self.solved = Some(SolvedLoad {
+                    load: load.to_vec(),
+                    history,
+                });
+            }
+        }
+    }
+
+    /// The starting guess of a solve of `load` at `centres` (the block system has `len`
+    /// unknowns): the extrapolated earlier solutions of the same load.
+    fn guess(&self, load: &[f64], centres: &[Vector3<f64>], len: usize) -> Option<Vec<f64>> {
+        let solved = self.solved.as_ref().filter(|s| same_load(&s.load, load))?;
+        solved.history.guess(centres, len, |p, q| p - q)
     }
 
     /// `[f; xi]` at the reference for body velocities `xi`: `f = M_o^-1 Sigma_o xi =
@@ -150,6 +175,12 @@ impl FactoredReference {
     fn serves(&self, config: &Configuration, options: &SdOptions) -> bool {
         !self.stale && self.options == *options && self.body_of == config.body_of()
     }
+}
+
+/// One load's block solutions along the sequence.
+struct SolvedLoad {
+    load: Vec<f64>,
+    history: SolutionHistory,
 }
 
 /// One configuration's parts for the block system: its `M` (lower triangle), `Sigma`, `P`
@@ -224,13 +255,12 @@ impl SequenceMobility {
             });
         }
         if let Some(nearby) = &self.nearby {
-            match nearby.solve(&self.reference, load) {
+            match nearby.solve(&self.reference, load, self.config.positions()) {
                 Some((x, iterations)) => {
                     self.iterations += iterations;
                     self.reference.stale |= iterations > REFRESH_AFTER;
-                    let xi = x[x.len() - load.len()..].to_vec();
-                    self.reference.last = Some((load.to_vec(), x));
-                    return Ok(xi);
+                    self.reference.record(load, self.config.positions(), &x);
+                    return Ok(x[x.len() - load.len()..].to_vec());
                 }
                 None => {
                     self.iterations += MAX_ITERATIONS;
@@ -243,16 +273,18 @@ impl SequenceMobility {
             .direct
             .solve(&DVector::from_column_slice(load));
         let x = self.reference.block_solution(xi.as_slice());
-        self.reference.last = Some((load.to_vec(), x));
+        self.reference.record(load, self.config.positions(), &x);
         Ok(xi.as_slice().to_vec())
     }
 
-    /// Makes the configuration its own reference.
+    /// Makes the configuration its own reference (keeping the solutions recorded).
     fn refactor(&mut self) -> Result<(), SdError> {
         let spare = self.nearby.take().map(|n| n.lower);
+        let solved = self.reference.solved.take();
         self.reference = FactoredReference::factor(&self.config, &self.reference.options)?
             .expect("a configuration that had a reference has a factorisation");
         self.reference.spare = spare;
+        self.reference.solved = solved;
         self.factorisations += 1;
         Ok(())
     }
@@ -309,20 +341,22 @@ impl Nearby {
         })
     }
 
-    /// The block solution `[f; xi]` and the iterations spent, started from the reference's
-    /// last solution when it was for the same load (to [`same_load`]); `None` when GMRES did not converge
-    /// within [`MAX_ITERATIONS`].
-    fn solve(&self, reference: &FactoredReference, load: &[f64]) -> Option<(Vec<f64>, usize)> {
+    /// The block solution `[f; xi]` at sphere centres `centres` and the iterations spent,
+    /// started from the reference's earlier solutions of the same load (to [`same_load`])
+    /// extrapolated; `None` when GMRES did not converge within [`MAX_ITERATIONS`].
+    fn solve(
+        &self,
+        reference: &FactoredReference,
+        load: &[f64],
+        centres: &[Vector3<f64>],
+    ) -> Option<(Vec<f64>, usize)> {
         let n_f = self.lower.nrows();
         let n_xi = load.len();
         let mut b = vec![0.0; n_f + n_xi];
         b[n_f..].copy_from_slice(load);
-        let mut x = match &reference.last {
-            Some((last_load, last)) if same_load(last_load, load) && last.len() == b.len() => {
-                last.clone()
-            }
-            _ => vec![0.0; n_f + n_xi],
-        };
+        let mut x = reference
+            .guess(load, centres, b.len())
+            .unwrap_or_else(|| vec![0.0; b.len()]);
         let apply = |v: &[f64], out: &mut [f64]| {
             let (f, xi) = v.split_at(n_f);
             let (out_f, out_xi) = out.split_at_mut(n_f);
@@ -373,7 +407,7 @@ fn same_load(a: &[f64], b: &[f64]) -> bool {
 mod tests {
     use super::*;
     use crate::stokesian::Model;
-    use nalgebra::{UnitQuaternion, Vector3};
+    use nalgebra::UnitQuaternion;
 
     /// Three rigid bodies of four spheres each (a tetrahedron, a chain, a square), a
     /// sphere diameter and a half apart, turned by `angle` about a tilted axis each and
@@ -497,6 +531,46 @@ mod tests {
             warm.iterations() < cold_iterations,
             "{} iterations from the guess, {cold_iterations} cold",
             warm.iterations()
+        );
+    }
+
+    #[test]
+    fn along_a_smooth_path_the_extrapolated_start_saves_iterations() {
+        // Six configurations a small step apart on a smooth path (turns of 0.004 rad and
+        // shifts of 0.01 a), each solved with the first one's factorisation: every answer is
+        // the direct solve's (1e-8, as above), and starting from the earlier solutions
+        // extrapolated takes fewer GMRES iterations in all than starting from the last
+        // solution alone (the start's residual is second order in the step, not first).
+        let options = SdOptions::default();
+        let path = |k: usize| bodies(0.004 * k as f64, 0.01 * k as f64);
+        let iterations = |extrapolate: bool| {
+            let mut sequence = SequenceMobility::new(&path(0), &options, None)
+                .unwrap()
+                .unwrap();
+            sequence.solve(&load()).unwrap();
+            let mut total = 0;
+            for k in 1..6 {
+                let mut reference = sequence.into_reference();
+                if !extrapolate {
+                    if let Some(solved) = &mut reference.solved {
+                        solved.history.keep_latest_only();
+                    }
+                }
+                sequence = SequenceMobility::new(&path(k), &options, Some(reference))
+                    .unwrap()
+                    .unwrap();
+                let xi = sequence.solve(&load()).unwrap();
+                let error = relative_error(&xi, &direct(&path(k), &options, &load()));
+                assert!(error < 1e-8, "step {k}: error {error:e}");
+                assert_eq!(sequence.factorisations(), 0, "step {k}");
+                total += sequence.iterations();
+            }
+            total
+        };
+        let (extrapolated, last_only) = (iterations(true), iterations(false));
+        assert!(
+            extrapolated < last_only,
+            "{extrapolated} iterations extrapolated, {last_only} from the last solution"
         );
     }
 

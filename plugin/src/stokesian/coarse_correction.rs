@@ -1,10 +1,11 @@
 //! A two-level preconditioner for the coupled system of [`super::coupled`]: the
-//! block-triangular [`BlockTriangular`] (local: each sphere's self mobility, each body's own
+//! block-triangular [`BlockTriangular`] (local: each body's own far field, each body's own
 //! lubrication) followed by a coarse correction for the long-range part of the far field.
 //!
 //! # Why
 //!
-//! The local preconditioner replaces `M` by the self block `M_self`; what it leaves is
+//! The local preconditioner replaces `M` by its body-diagonal blocks `M_self` (each body's
+//! own far field; the self block of one sphere for a lone sphere); what it leaves is
 //! `L = M - M_self`, whose long-wave part is large: in the mean field a transverse force
 //! density of wave number `k` moves the suspension with mobility `n / (eta k^2)` per sphere
 //! (Hasimoto 1959's `k != 0` Stokeslet sum), `4.5 phi / (k a)^2` times the self mobility.
@@ -100,28 +101,19 @@ impl CoarseMobility {
 pub(crate) struct TwoLevel {
     local: BlockTriangular,
     coarse: CoarseMobility,
-    /// `(sum_i P_i^T M_tilde^-1 P_i)^-1` of every body: the rigid motion that best fits a
-    /// flow at its spheres.
+    /// `(S_b^T M_tilde_b^-1 S_b)^-1` of every body: the rigid motion that best fits a flow
+    /// at its spheres.
     fits: Vec<Matrix6<f64>>,
 }
 
 impl TwoLevel {
-    /// The two levels for `problem`.
-    pub fn new(
-        problem: &CoupledProblem,
-        local: BlockTriangular,
-        coarse: CoarseMobility,
-    ) -> Result<Self, SingularBody> {
-        let rigid = &problem.rigid;
-        let mut blocks = vec![Matrix6::zeros(); rigid.ncols() / 6];
-        for (sphere, &body) in rigid.body_of().iter().enumerate() {
-            let p = rigid.sphere_block(sphere);
-            blocks[body] += p.transpose() * local.self_resistance() * p;
-        }
+    /// The local preconditioner `local` followed by the coarse correction `coarse`.
+    pub fn new(local: BlockTriangular, coarse: CoarseMobility) -> Result<Self, SingularBody> {
+        let fits = inverted(local.far_body_resistances().to_vec())?;
         Ok(Self {
             local,
             coarse,
-            fits: inverted(blocks)?,
+            fits,
         })
     }
 

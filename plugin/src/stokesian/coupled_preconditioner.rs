@@ -10,25 +10,56 @@
 //! preconditioning; Murphy, Golub & Wathen 2000 for Schur-complement preconditioners of
 //! saddle-point systems). The approximations are:
 //!
-//! - `M_tilde`, the periodic self block of one sphere: the isolated-sphere
-//!   `diag(1, 3/4)` lowered by the `O(a/L)` hindrance of its own images (Hasimoto 1959;
-//!   `1 - 2.837/L` in a cube);
+//! - `M_tilde`, block-diagonal by body: each body's own far field, the free-space F/T
+//!   grand mobility among its spheres (pair blocks from their arms, so a body is whole
+//!   whatever the cell) with the periodic self block of one sphere on its diagonal (the
+//!   isolated-sphere `diag(1, 3/4)` lowered by the `O(a/L)` hindrance of its own images,
+//!   Hasimoto 1959; `1 - 2.837/L` in a cube), factored once. What it leaves out is the
+//!   coupling between bodies and the periodic correction of a body's own pairs, both weak
+//!   in a dilute cell, so GMRES is left with the bodies' mutual interactions only (as the
+//!   block-diagonal preconditioner of the rigid multiblob method, Usabiaga et al. 2016).
+//!   Bodies of one sphere, and bodies of more than [`BODY_BLOCK_MAX_SPHERES`] (whose dense
+//!   block would cost more than it saves), keep the self block alone per sphere;
 //! - `R_tilde`, the body-diagonal blocks of `S^T (M_tilde^-1 + Delta) S`: per body the dense
-//!   `6 x 6` `sum_i P_i^T M_tilde^-1 P_i` plus the lubrication blocks between that body's
-//!   own spheres (`P_i` the sphere's block of `Sigma`), inverted once.
+//!   `6 x 6` `S_b^T M_tilde_b^-1 S_b` plus the lubrication blocks between that body's
+//!   own spheres, inverted once.
 //!
 //! For single-sphere bodies without lubrication `P^-1 = [[0, I], [-I, M_tilde]]` and
 //! `A P^-1 = [[I, M - M_tilde], [0, I]]`, whose minimal polynomial is `(z - 1)^2`: GMRES
-//! ends in two iterations whatever the spectrum of `M`.
+//! ends in two iterations whatever the spectrum of `M`; for one body alone in a large cell
+//! `M_tilde` is nearly all of `M`, and GMRES ends in about as few.
 
 use super::coupled::CoupledProblem;
+use crate::mobility::pair_mobility_ft;
+use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix6, Vector6};
+use rayon::prelude::*;
+
+/// Bodies of more spheres than this keep the per-sphere self block in `M_tilde` (module
+/// doc): a dense block has `(6 n)^2` entries and its factorisation `O(n^3)` flops, against
+/// the GMRES iterations it saves.
+pub(crate) const BODY_BLOCK_MAX_SPHERES: usize = 128;
+
+/// One body's part of `M_tilde`.
+enum BodyFar {
+    /// Each sphere by the periodic self block.
+    Spheres(Vec<usize>),
+    /// The body's own far field (module doc), factored; its spheres in order.
+    Dense {
+        spheres: Vec<usize>,
+        cholesky: Cholesky<f64, Dyn>,
+    },
+}
 
 /// The approximate inverse `P^-1` of the coupled system.
 pub(crate) struct BlockTriangular {
-    /// `M_self^-1`.
+    /// `M_self^-1` of one sphere.
     self_resistance: Matrix6<f64>,
+    /// `M_tilde` body by body.
+    far: Vec<BodyFar>,
+    /// `S_b^T M_tilde_b^-1 S_b` of every body.
+    far_body: Vec<Matrix6<f64>>,
     /// `R_tilde_b^-1` of every body.
     body_inverses: Vec<Matrix6<f64>>,
 }
@@ -47,21 +78,32 @@ pub(crate) fn inverted(blocks: Vec<Matrix6<f64>>) -> Result<Vec<Matrix6<f64>>, S
 }
 
 impl BlockTriangular {
-    /// Builds and inverts the per-body blocks of `problem` with `self_mobility` the
-    /// periodic self block (diagonal in an orthorhombic cell by its reflection symmetries,
-    /// so inverted entry-wise; rounding off the diagonal is dropped).
+    /// Builds, factors and inverts the per-body blocks of `problem` with `self_mobility`
+    /// the periodic self block of one sphere (diagonal in an orthorhombic cell by its
+    /// reflection symmetries; rounding off the diagonal is dropped). A body whose own far
+    /// field is not positive definite is [`SingularBody`].
     pub fn new(
         problem: &CoupledProblem,
         self_mobility: &Matrix6<f64>,
     ) -> Result<Self, SingularBody> {
+        let self_mobility = Matrix6::from_diagonal(&self_mobility.diagonal());
         let self_resistance = Matrix6::from_diagonal(&self_mobility.diagonal().map(|m| 1.0 / m));
         let rigid = &problem.rigid;
-        let body_of = rigid.body_of();
-        let mut blocks = vec![Matrix6::zeros(); rigid.ncols() / 6];
-        for (sphere, &body) in body_of.iter().enumerate() {
-            let p = rigid.sphere_block(sphere);
-            blocks[body] += p.transpose() * self_resistance * p;
+        let mut members = vec![Vec::new(); rigid.ncols() / 6];
+        for (sphere, &body) in rigid.body_of().iter().enumerate() {
+            members[body].push(sphere);
         }
+        let far: Vec<BodyFar> = members
+            .into_par_iter()
+            .enumerate()
+            .map(|(body, spheres)| BodyFar::new(rigid, spheres, &self_mobility, body))
+            .collect::<Result<_, _>>()?;
+        let far_body: Vec<Matrix6<f64>> = far
+            .par_iter()
+            .map(|f| f.projected(rigid, &self_resistance))
+            .collect();
+        let body_of = rigid.body_of();
+        let mut blocks = far_body.clone();
         for pair in problem.near_field.pairs() {
             let spheres = [pair.i, pair.j];
             for (sa, &a) in spheres.iter().enumerate() {
@@ -76,13 +118,15 @@ impl BlockTriangular {
         }
         Ok(Self {
             self_resistance,
+            far,
+            far_body,
             body_inverses: inverted(blocks)?,
         })
     }
 
-    /// `M_tilde^-1` of one sphere.
-    pub fn self_resistance(&self) -> &Matrix6<f64> {
-        &self.self_resistance
+    /// `S_b^T M_tilde_b^-1 S_b` of every body: the body friction of `M_tilde`.
+    pub fn far_body_resistances(&self) -> &[Matrix6<f64>] {
+        &self.far_body
     }
 
     /// `M_tilde^-1 v` (6 per sphere).
@@ -93,8 +137,15 @@ impl BlockTriangular {
     }
 
     fn resist_into(&self, v: &[f64], out: &mut [f64]) {
-        for (o, v) in out.chunks_exact_mut(FT_DOF).zip(v.chunks_exact(FT_DOF)) {
-            o.copy_from_slice((self.self_resistance * Vector6::from_column_slice(v)).as_slice());
+        let solved: Vec<Vec<f64>> = self
+            .far
+            .par_iter()
+            .map(|f| f.resist(v, &self.self_resistance))
+            .collect();
+        for (f, values) in self.far.iter().zip(&solved) {
+            for (&sphere, value) in f.spheres().iter().zip(values.chunks_exact(FT_DOF)) {
+                out[FT_DOF * sphere..FT_DOF * (sphere + 1)].copy_from_slice(value);
+            }
         }
     }
 
@@ -122,6 +173,89 @@ impl BlockTriangular {
         self.resist_into(&u, &mut far);
         for ((z, a), b) in z1.iter_mut().zip(&far).zip(&lubrication) {
             *z += a + b;
+        }
+    }
+}
+
+impl BodyFar {
+    /// Body `body`'s part of `M_tilde` (module doc) from its spheres' arms.
+    fn new(
+        rigid: &RigidMap,
+        spheres: Vec<usize>,
+        self_mobility: &Matrix6<f64>,
+        body: usize,
+    ) -> Result<Self, SingularBody> {
+        let n = spheres.len();
+        if n == 1 || n > BODY_BLOCK_MAX_SPHERES {
+            return Ok(Self::Spheres(spheres));
+        }
+        let arms = rigid.arms();
+        let mut m = DMatrix::zeros(FT_DOF * n, FT_DOF * n);
+        for (a, &i) in spheres.iter().enumerate() {
+            m.fixed_view_mut::<6, 6>(FT_DOF * a, FT_DOF * a)
+                .copy_from(self_mobility);
+            for (b, &j) in spheres.iter().enumerate().take(a) {
+                let block = pair_mobility_ft(&(arms[i] - arms[j]));
+                m.fixed_view_mut::<6, 6>(FT_DOF * a, FT_DOF * b)
+                    .copy_from(&block);
+                m.fixed_view_mut::<6, 6>(FT_DOF * b, FT_DOF * a)
+                    .copy_from(&block.transpose());
+            }
+        }
+        let cholesky = m.cholesky().ok_or(SingularBody(body))?;
+        Ok(Self::Dense { spheres, cholesky })
+    }
+
+    fn spheres(&self) -> &[usize] {
+        match self {
+            Self::Spheres(spheres) | Self::Dense { spheres, .. } => spheres,
+        }
+    }
+
+    /// `M_tilde_b^-1 v` on the body's spheres, in their order.
+    fn resist(&self, v: &[f64], self_resistance: &Matrix6<f64>) -> Vec<f64> {
+        let gathered = DVector::from_iterator(
+            FT_DOF * self.spheres().len(),
+            self.spheres()
+                .iter()
+                .flat_map(|&s| v[FT_DOF * s..FT_DOF * (s + 1)].iter().copied()),
+        );
+        match self {
+            Self::Spheres(_) => gathered
+                .as_slice()
+                .chunks_exact(FT_DOF)
+                .flat_map(|c| (self_resistance * Vector6::from_column_slice(c)).data.0[0])
+                .collect(),
+            Self::Dense { cholesky, .. } => cholesky.solve(&gathered).data.into(),
+        }
+    }
+
+    /// `S_b^T M_tilde_b^-1 S_b`.
+    fn projected(&self, rigid: &RigidMap, self_resistance: &Matrix6<f64>) -> Matrix6<f64> {
+        match self {
+            Self::Spheres(spheres) => spheres
+                .iter()
+                .map(|&s| {
+                    let p = rigid.sphere_block(s);
+                    p.transpose() * self_resistance * p
+                })
+                .sum(),
+            Self::Dense { spheres, cholesky } => {
+                let mut s_b = DMatrix::zeros(FT_DOF * spheres.len(), 6);
+                for (a, &i) in spheres.iter().enumerate() {
+                    s_b.fixed_view_mut::<6, 6>(FT_DOF * a, 0)
+                        .copy_from(&rigid.sphere_block(i));
+                }
+                let x = cholesky.solve(&s_b);
+                let product = s_b.transpose() * x;
+                let mut out = Matrix6::zeros();
+                for r in 0..6 {
+                    for c in 0..6 {
+                        out[(r, c)] = 0.5 * (product[(r, c)] + product[(c, r)]);
+                    }
+                }
+                out
+            }
         }
     }
 }

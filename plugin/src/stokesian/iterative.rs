@@ -48,8 +48,9 @@ const SELF_BLOCK_TOLERANCE: f64 = 1e-4;
 pub enum Preconditioner {
     /// None (plain GMRES; for comparison).
     None,
-    /// Block upper-triangular: isolated-sphere self mobility for `M`, per-body dense
-    /// `Sigma^T (M_self^-1 + Delta) Sigma` for the Schur complement.
+    /// Block upper-triangular: each body's own far field for `M` (the periodic self block
+    /// for a lone sphere), per-body dense `Sigma^T (M_self^-1 + Delta) Sigma` for the Schur
+    /// complement.
     #[default]
     BlockTriangular,
     /// The block-triangular one followed by a coarse correction for the long-wave part of
@@ -194,12 +195,8 @@ impl IterativeSd {
             Preconditioner::None => Built::None,
             Preconditioner::BlockTriangular => Built::Local(Box::new(local()?)),
             Preconditioner::TwoLevel => Built::TwoLevel(Box::new(
-                TwoLevel::new(
-                    &problem,
-                    local()?,
-                    CoarseMobility::new(cell, &bodies.positions)?,
-                )
-                .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))?,
+                TwoLevel::new(local()?, CoarseMobility::new(cell, &bodies.positions)?)
+                    .map_err(|SingularBody(body)| IterativeSdError::SingularPreconditioner(body))?,
             )),
         };
         Ok(Self {

@@ -218,8 +218,9 @@ fn the_two_level_preconditioner_leaves_the_same_answer() {
     // A denser suspension (phi = 0.2, 100 spheres: many lubricated pairs and the case
     // where the block-triangular preconditioner needs the most iterations of these tests)
     // and the rigid bodies. Iteration counts are deterministic: measured 46 (block
-    // triangular) against 30 (two level) on the suspension, 18 and 18 on the rigid bodies
-    // (docs/performance.md). A coarse step that does nothing would leave exactly the
+    // triangular) against 30 (two level) on the suspension, 16 and 16 on the rigid bodies
+    // (18 and 18 before the bodies' own far fields entered the local preconditioner;
+    // docs/performance.md). A coarse step that does nothing would leave exactly the
     // block-triangular count, so on the suspension a strict drop is asserted as the guard
     // that the coarse step acts; the size of the drop is not asserted.
     for (suspended, (config, cell)) in [(true, suspension(100, 0.2, 71)), (false, rigid_bodies())] {
@@ -374,4 +375,27 @@ fn a_warm_start_from_a_nearby_configuration_gives_the_same_answer_in_fewer_itera
     // A guess of another length (another scene) is ignored: the cold solve exactly.
     let ignored = solver.solve_from(&f, Some(&[1.0; 3])).unwrap();
     assert_eq!(ignored.xi, cold.xi);
+}
+
+#[test]
+fn a_bodys_own_far_field_in_the_preconditioner_cuts_the_iterations() {
+    // One DLCA aggregate of 20 spheres alone in a cube of side 40: with its own far field in
+    // `M_tilde` only the periodic part of its pairs and its images are left to GMRES,
+    // measured 10 (rpy-ft) and 11 (sd-ft) iterations against 31 and 32 with the self
+    // block of each sphere alone (the preconditioner before 2026-12-24, the same code with
+    // `BODY_BLOCK_MAX_SPHERES = 0`). At most 15 leaves margin for rounding and fails if the
+    // body blocks were lost or wrong (a wrong `M_tilde` leaves an answer, only slower). The
+    // answer is the dense engine's.
+    let body = crate::generate::dlca(20, 5, &crate::generate::DlcaOptions::default()).unwrap();
+    let centre = Vector3::new(20.0, 20.0, 20.0);
+    let config = Configuration::single_body(body.iter().map(|p| p + centre).collect()).unwrap();
+    let cell = PeriodicCell::cubic(40.0).unwrap();
+    let f = loads(1, 3);
+    for model in [Model::RpyFt, Model::SdFt] {
+        let sd = preconditioned(&config, cell, model, Preconditioner::BlockTriangular);
+        let (xi, info) = sd.body_velocities(&f).unwrap();
+        assert!(info.iterations <= 15, "{model}: {info:?}");
+        let diff = relative_difference(&xi, &dense_velocities(&config, cell, model, &f));
+        assert!(diff < AGREEMENT, "{model}: {diff:e}");
+    }
 }

@@ -80,8 +80,8 @@ pub(crate) fn inverted(blocks: Vec<Matrix6<f64>>) -> Result<Vec<Matrix6<f64>>, S
 impl BlockTriangular {
     /// Builds, factors and inverts the per-body blocks of `problem` with `self_mobility`
     /// the periodic self block of one sphere (diagonal in an orthorhombic cell by its
-    /// reflection symmetries; rounding off the diagonal is dropped). A body whose own far
-    /// field is not positive definite is [`SingularBody`].
+    /// reflection symmetries; rounding off the diagonal is dropped). A body whose block of
+    /// `R_tilde` is singular is [`SingularBody`].
     pub fn new(
         problem: &CoupledProblem,
         self_mobility: &Matrix6<f64>,
@@ -95,9 +95,8 @@ impl BlockTriangular {
         }
         let far: Vec<BodyFar> = members
             .into_par_iter()
-            .enumerate()
-            .map(|(body, spheres)| BodyFar::new(rigid, spheres, &self_mobility, body))
-            .collect::<Result<_, _>>()?;
+            .map(|spheres| BodyFar::new(rigid, spheres, &self_mobility))
+            .collect();
         let far_body: Vec<Matrix6<f64>> = far
             .par_iter()
             .map(|f| f.projected(rigid, &self_resistance))
@@ -178,16 +177,13 @@ impl BlockTriangular {
 }
 
 impl BodyFar {
-    /// Body `body`'s part of `M_tilde` (module doc) from its spheres' arms.
-    fn new(
-        rigid: &RigidMap,
-        spheres: Vec<usize>,
-        self_mobility: &Matrix6<f64>,
-        body: usize,
-    ) -> Result<Self, SingularBody> {
+    /// A body's part of `M_tilde` (module doc) from its spheres' arms; the self blocks
+    /// alone where its own far field is not positive definite (spheres of one body that
+    /// overlap), since a preconditioner must not refuse a problem the solve can answer.
+    fn new(rigid: &RigidMap, spheres: Vec<usize>, self_mobility: &Matrix6<f64>) -> Self {
         let n = spheres.len();
         if n == 1 || n > BODY_BLOCK_MAX_SPHERES {
-            return Ok(Self::Spheres(spheres));
+            return Self::Spheres(spheres);
         }
         let arms = rigid.arms();
         let mut m = DMatrix::zeros(FT_DOF * n, FT_DOF * n);
@@ -202,8 +198,10 @@ impl BodyFar {
                     .copy_from(&block.transpose());
             }
         }
-        let cholesky = m.cholesky().ok_or(SingularBody(body))?;
-        Ok(Self::Dense { spheres, cholesky })
+        match m.cholesky() {
+            Some(cholesky) => Self::Dense { spheres, cholesky },
+            None => Self::Spheres(spheres),
+        }
     }
 
     fn spheres(&self) -> &[usize] {
@@ -257,5 +255,77 @@ impl BodyFar {
                 out
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn map(positions: &[Vector3<f64>]) -> RigidMap {
+        let n = positions.len() as f64;
+        let centre = positions.iter().sum::<Vector3<f64>>() / n;
+        RigidMap::new(positions, &vec![0; positions.len()], &[centre], FT_DOF)
+    }
+
+    fn self_block() -> Matrix6<f64> {
+        Matrix6::from_diagonal(&Vector6::new(0.9, 0.9, 0.9, 0.7, 0.7, 0.7))
+    }
+
+    #[test]
+    fn a_bodys_block_inverts_its_own_far_field() {
+        // A bent triplet of touching spheres: `resist` is `M_b^-1` of the body's own far
+        // field (pair blocks from the arms, the given self block on the diagonal), and the
+        // projected block is `S_b^T M_b^-1 S_b`, symmetric.
+        let positions = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(2.0, 2.0, 0.3),
+        ];
+        let rigid = map(&positions);
+        let far = BodyFar::new(&rigid, vec![0, 1, 2], &self_block());
+        assert!(matches!(far, BodyFar::Dense { .. }));
+        let mut m = DMatrix::zeros(18, 18);
+        for a in 0..3 {
+            for b in 0..3 {
+                let block = if a == b {
+                    self_block()
+                } else {
+                    pair_mobility_ft(&(positions[a] - positions[b]))
+                };
+                m.fixed_view_mut::<6, 6>(6 * a, 6 * b).copy_from(&block);
+            }
+        }
+        let v: Vec<f64> = (0..18).map(|k| ((k * 5 % 7) as f64 - 3.0) * 0.25).collect();
+        let solved = DVector::from_vec(far.resist(&v, &self_block().map(|x| 1.0 / x)));
+        let back = &m * solved;
+        let error = back
+            .iter()
+            .zip(&v)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(error < 1e-12, "{error:e}");
+        let mut s = DMatrix::zeros(18, 6);
+        for a in 0..3 {
+            s.fixed_view_mut::<6, 6>(6 * a, 0)
+                .copy_from(&rigid.sphere_block(a));
+        }
+        let expected = s.transpose() * m.cholesky().unwrap().solve(&s);
+        let projected = far.projected(&rigid, &Matrix6::identity());
+        let error = (DMatrix::from_column_slice(6, 6, projected.as_slice()) - expected).amax();
+        assert!(error < 1e-12, "{error:e}");
+    }
+
+    #[test]
+    fn an_indefinite_body_block_falls_back_to_the_self_blocks() {
+        // Two spheres 0.2 a apart (deeply overlapping, which a validated configuration
+        // never holds) make the far-field formula's block indefinite (its `3/(4 r)`
+        // coupling exceeds the self mobility): the preconditioner keeps each sphere's self
+        // block instead of refusing the solve.
+        let positions = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.2, 0.0, 0.0)];
+        let rigid = map(&positions);
+        let far = BodyFar::new(&rigid, vec![0, 1], &self_block());
+        assert!(matches!(far, BodyFar::Spheres(_)));
     }
 }

@@ -326,14 +326,12 @@ impl SceneMobility {
         match self {
             Self::Iterative(solve) => {
                 let centres = config.positions();
-                let guess = match sd.boundary {
-                    Boundary::Periodic { cell, .. } => {
-                        warm.solved.guess(centres, solve.unknowns(), |p, q| {
-                            cell.minimum_image(&(p - q))
-                        })
-                    }
-                    Boundary::Free => warm.solved.guess(centres, solve.unknowns(), |p, q| p - q),
+                // A body wrapped into the cell has not moved: moves are minimum images.
+                let moved = |p: &Vector3<f64>, q: &Vector3<f64>| match sd.boundary {
+                    Boundary::Periodic { cell, .. } => cell.minimum_image(&(p - q)),
+                    Boundary::Free => p - q,
                 };
+                let guess = warm.solved.guess(centres, solve.unknowns(), moved);
                 let solution = solve.solve_from(load.as_slice(), guess.as_deref())?;
                 warm.iterations += solution.info.iterations;
                 warm.solved.push(centres, &solution.unknowns);

@@ -246,13 +246,7 @@ impl BodyFar {
                 }
                 let x = cholesky.solve(&s_b);
                 let product = s_b.transpose() * x;
-                let mut out = Matrix6::zeros();
-                for r in 0..6 {
-                    for c in 0..6 {
-                        out[(r, c)] = 0.5 * (product[(r, c)] + product[(c, r)]);
-                    }
-                }
-                out
+                Matrix6::from_fn(|r, c| 0.5 * (product[(r, c)] + product[(c, r)]))
             }
         }
     }

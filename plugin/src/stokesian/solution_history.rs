@@ -25,6 +25,7 @@
 //! times the move ratio. The guess only starts the iterations: the solve stops on the
 //! same residual test whatever it started from.
 
+use crate::dense::dot;
 use nalgebra::Vector3;
 use std::collections::VecDeque;
 
@@ -115,7 +116,9 @@ impl SolutionHistory {
             let mut w = vec![0.0; kept.len() + 1];
             for (q, wq) in basis.iter().zip(&weights) {
                 let along = dot(q, &v);
-                axpy(-along, q, &mut v);
+                for (vi, qi) in v.iter_mut().zip(q) {
+                    *vi -= along * qi;
+                }
                 for (wi, qi) in w.iter_mut().zip(wq) {
                     *wi -= along * qi;
                 }
@@ -152,18 +155,8 @@ impl SolutionHistory {
     }
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
-}
-
-fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += alpha * xi;
-    }
 }
 
 #[cfg(test)]

@@ -12,7 +12,8 @@
 //! (charts and pictures), [`studies`] (study code behind documented figures), [`cli`]
 //! (the `easd` command line) and [`service`] (the co-simulation service). [`prelude`]
 //! holds the types most programs start from; [`workers`] the thread pool a whole
-//! computation runs on (the service's workers and the command line compute so).
+//! computation runs on (the service's workers and the command line compute so);
+//! [`quadrature`] the Gauss-Legendre rule a few of them integrate with.
 //!
 //! The drag of a doublet of touching spheres, free to rotate, against that of two
 //! isolated spheres (`2` in engine units):
@@ -49,6 +50,7 @@ pub mod mobility;
 pub mod multipole;
 pub mod periodic;
 pub mod prelude;
+pub mod quadrature;
 pub mod random;
 pub mod render;
 pub mod rigid;

@@ -1,29 +1,30 @@
 //! Wave-space part of the periodic mobility by spectral Ewald (Lindbo & Tornberg 2011,
 //! J. Comput. Phys. 230:8744; J. Chem. Phys. 136:164111 for Stokes): the forces and
-//! torques are spread to a uniform grid with a truncated Gaussian, transformed by FFT,
-//! multiplied by the wave-space weights of [`super::kernels`] deconvolved by the Gaussians,
-//! transformed back and gathered with the same Gaussian.
+//! torques are spread to a uniform grid with a compact window, transformed by FFT,
+//! multiplied by the wave-space weights of [`super::kernels`] divided by the window's
+//! Fourier transform squared (deconvolution), transformed back and gathered with the same
+//! window.
 //!
-//! # Why Gaussians (not SPME B-splines)
+//! # Window: the exponential of a semicircle
 //!
-//! With the window `g(x) = (2 xi^2/(pi eta))^(3/2) exp(-2 xi^2 |x|^2 / eta)`, whose Fourier
-//! transform is `exp(-eta k^2/(8 xi^2))`, the Ewald factor splits exactly:
-//! `exp(-k^2/(4 xi^2)) = g^(k) exp(-(1 - eta) k^2/(4 xi^2)) g^(k)`. The grid then only
-//! has to resolve `k_c` (any grid with `pi M / L >= k_c` gives the wave sum to the Ewald
-//! tolerance) and the error of the window decays *exponentially* in its support `P`
-//! (`exp(-pi^2 P^2 / (4 ln(1/eps)))` from the trapezoid rule, `exp(-2 xi^2 w^2/eta)` from
-//! truncation at half-width `w = P h / 2`), against the algebraic `h^p` of B-splines of
-//! order `p` (Essmann et al. 1995, J. Chem. Phys. 103:8577). For the tolerances asked
-//! here (1e-4 to 1e-10) this means one grid size fixed by `k_c` and `P = 2 ln(1/eps)/pi`
-//! points per axis, with the errors separately controlled; SPME would need a finer grid or
-//! a higher order with an error that is not separately controlled.
-//!
-//! # Parameters
-//!
-//! With `eps = tolerance/10`: `P = ceil(2 ln(1/eps)/pi)` makes the trapezoid error `eps`;
-//! `eta = 2 xi^2 w^2 / ln(1/eps)` makes the truncation error `eps`; the grid is the
-//! smallest FFT-friendly even `M >= k_c L / pi` per axis. A grid given explicitly below that
-//! is refused ([`super::PeriodicError::GridTooCoarse`]).
+//! Per axis `phi(x) = exp(beta (sqrt(1 - z^2) - 1))`, `z = x / w`, on `|x| < w = P h / 2`
+//! (`P` grid points of spacing `h`), zero outside (Barnett, Magland & af Klinteberg 2019,
+//! SIAM J. Sci. Comput. 41:C479, eq. 1.8), with their choice `P = ceil(log10(1/eps)) + 1`,
+//! `beta = 2.3 P` (`eps = tolerance / 10`, the window's share). Its transform
+//! `phi^(k) = w int_-1^1 phi(z) cos(k w z) dz` has no closed form and is tabulated once per
+//! grid by Gauss-Legendre quadrature (`window_transform`). The grid resolves `k_c` and no
+//! more (`pi M / L >= k_c`), as with the Gaussian window `exp(-2 xi^2 x^2 / eta)` of
+//! Lindbo & Tornberg that this one replaced: a resolved wave number's aliased images
+//! `k + 2 pi m / h` are damped by the window's transform and, near the grid's edge, by the
+//! Ewald factor `exp(-k^2/(4 xi^2)) <= eps` itself. The window error then falls by about a
+//! decade per point. Measured per mobility entry against a window eight points wider on
+//! the same grid (1 000 spheres, `pme_tests.rs`): 0.17, 0.24, 0.01 and 0.02 of the
+//! tolerance at 1e-4, 1e-6, 1e-8 and 1e-10 with 6, 8, 10 and 12 points, where the
+//! Gaussian needed 8, 11, 14 and 17 points for 0.56, 1.6, 0.34 and 2.3 of it. Spreading
+//! and gathering cost `P^3` per sphere and component: `(10/14)^3 = 0.36` of the Gaussian's
+//! at the engine's tolerance 1e-8. A one-dimensional model of the sum that compares the
+//! two windows is `docs/derivations/pme_window.py`. A grid given explicitly below `k_c` or
+//! narrower than the window is refused ([`super::PeriodicError::GridTooCoarse`]).
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -35,6 +36,7 @@ use super::fft3::Fft3;
 use super::kernels::wave_weights;
 use super::parameters::EwaldParameters;
 use super::PeriodicError;
+use crate::quadrature::gauss_legendre;
 use crate::tensor::FT_DOF;
 
 /// Grid parameters of the spectral Ewald sum.
@@ -44,13 +46,16 @@ pub struct GridParameters {
     pub grid: [usize; 3],
     /// Window support: grid points per axis per sphere.
     pub support: usize,
-    /// Gaussian shape parameter `eta` (in `(0, 1)`).
-    pub eta: f64,
+    /// Shape parameter `beta` of the window (module doc).
+    pub beta: f64,
 }
 
 /// Most points of a PME grid (2^27: one real grid per component is 1 GiB, the six of
 /// the F/T spread 6 GiB); larger grids are refused before any allocation.
 pub const MAX_GRID_POINTS: usize = 1 << 27;
+
+/// The window's shape parameter per window point, `beta / P` (module doc).
+const BETA_PER_POINT: f64 = 2.3;
 
 /// The smallest grid that resolves `k_c` along each axis: `pi M / L >= k_c`.
 pub fn needed_grid(cell: &PeriodicCell, wave_cutoff: f64) -> [usize; 3] {
@@ -58,16 +63,16 @@ pub fn needed_grid(cell: &PeriodicCell, wave_cutoff: f64) -> [usize; 3] {
 }
 
 /// Grid parameters for `ewald` (its `k_c` and tolerance `tolerance`), with the grid
-/// `grid` per axis if given (refused when it under-resolves `k_c`).
+/// `grid` per axis if given (refused when it under-resolves `k_c` or is narrower than the
+/// window).
 pub fn choose_grid(
     cell: &PeriodicCell,
     ewald: &EwaldParameters,
     tolerance: f64,
     grid: Option<usize>,
 ) -> Result<GridParameters, PeriodicError> {
-    let log = (10.0 / tolerance).ln();
-    let support = ((2.0 * log / PI).ceil() as usize).max(4);
-    let needed = needed_grid(cell, ewald.wave_cutoff);
+    let support = window_support(tolerance);
+    let needed = needed_grid(cell, ewald.wave_cutoff).map(|n| n.max(support));
     let grid: [usize; 3] = match grid {
         Some(m) => {
             if let Some(&worst) = needed.iter().filter(|&&n| m < n).max() {
@@ -79,7 +84,7 @@ pub fn choose_grid(
             [m; 3]
         }
         // A window must not wrap around the grid more than once.
-        None => needed.map(|n| fft_friendly(n.max(support))),
+        None => needed.map(fft_friendly),
     };
     let points = grid.iter().try_fold(1usize, |p, &m| p.checked_mul(m));
     if points.is_none_or(|p| p > MAX_GRID_POINTS) {
@@ -88,19 +93,46 @@ pub fn choose_grid(
             limit: MAX_GRID_POINTS,
         });
     }
-    let h = (0..3)
-        .map(|k| cell.sides()[k] / grid[k] as f64)
-        .fold(0.0, f64::max);
-    let w = 0.5 * support as f64 * h;
-    let eta = 2.0 * (ewald.xi * w).powi(2) / log;
-    if eta >= 1.0 {
-        // The window is wider than the Ewald Gaussian itself: refine the grid.
-        return Err(PeriodicError::GridTooCoarse {
-            grid: grid[0],
-            needed: needed.iter().copied().max().unwrap_or(4),
-        });
+    Ok(GridParameters {
+        grid,
+        support,
+        beta: BETA_PER_POINT * support as f64,
+    })
+}
+
+/// Window points per axis for the Ewald tolerance `tolerance`: `ceil(log10(1/eps)) + 1`
+/// with `eps = tolerance / 10`, at least 4 (module doc). The `1e-9` keeps a tolerance that
+/// is a power of ten from rounding up a point.
+fn window_support(tolerance: f64) -> usize {
+    (((10.0 / tolerance).log10() - 1e-9).ceil() as usize + 1).max(4)
+}
+
+/// The window of `support` points and shape `beta` at `z = x / w` (module doc).
+fn window(beta: f64, z: f64) -> f64 {
+    match z.abs() < 1.0 {
+        true => (beta * ((1.0 - z * z).sqrt() - 1.0)).exp(),
+        false => 0.0,
     }
-    Ok(GridParameters { grid, support, eta })
+}
+
+/// `phi^(k) = w int_-1^1 phi(z) cos(k w z) dz` of the window of half-width `w` at each
+/// wave number of `wave_numbers`, by Gauss-Legendre quadrature with `4 P + 40` nodes (for
+/// a wave number the grid resolves, `|k| <= pi / h`, the cosine has at most `P / 2`
+/// periods over `[-1, 1]`).
+fn window_transform(beta: f64, support: usize, w: f64, wave_numbers: &[f64]) -> Vec<f64> {
+    let (z, weights) = gauss_legendre(4 * support + 40);
+    let values: Vec<f64> = z.iter().map(|&z| window(beta, z)).collect();
+    wave_numbers
+        .iter()
+        .map(|&k| {
+            w * z
+                .iter()
+                .zip(&weights)
+                .zip(&values)
+                .map(|((z, q), v)| q * v * (k * w * z).cos())
+                .sum::<f64>()
+        })
+        .collect()
 }
 
 /// The smallest even `2^a 3^b 5^c >= n`.
@@ -124,6 +156,8 @@ pub struct SpectralEwald {
     xi: f64,
     params: GridParameters,
     fft: Fft3,
+    /// Per axis and grid index, `1 / phi^(k)^2` at that index's wave number.
+    deconvolution: [Vec<f64>; 3],
 }
 
 /// Grid indices and 1-D window values of one sphere along one axis.
@@ -134,13 +168,26 @@ struct Stencil {
 }
 
 impl SpectralEwald {
-    /// Plans the FFTs.
+    /// Plans the FFTs and tabulates the deconvolution.
     pub fn new(cell: PeriodicCell, xi: f64, params: GridParameters) -> Self {
+        let deconvolution = std::array::from_fn(|axis| {
+            let m = params.grid[axis];
+            let side = cell.sides()[axis];
+            let wave_numbers: Vec<f64> = (0..m)
+                .map(|i| 2.0 * PI * frequency(i, m).unwrap_or(0.0) / side)
+                .collect();
+            let half_width = 0.5 * params.support as f64 * side / m as f64;
+            window_transform(params.beta, params.support, half_width, &wave_numbers)
+                .into_iter()
+                .map(|t| 1.0 / (t * t))
+                .collect()
+        });
         Self {
             cell,
             xi,
             params,
             fft: Fft3::new(params.grid),
+            deconvolution,
         }
     }
 
@@ -154,12 +201,11 @@ impl SpectralEwald {
         let h = self.cell.sides()[axis] / m as f64;
         let p = self.params.support;
         let start = (x / h - 0.5 * p as f64).floor() as i64 + 1;
-        let a = 2.0 * self.xi * self.xi / self.params.eta;
-        let norm = (a / PI).sqrt();
+        let half_width = 0.5 * p as f64 * h;
         let weights = (0..p)
             .map(|q| {
                 let d = (start + q as i64) as f64 * h - x;
-                norm * (-a * d * d).exp()
+                window(self.params.beta, d / half_width)
             })
             .collect();
         let indices = (0..p)
@@ -270,22 +316,14 @@ impl SpectralEwald {
         let volume = self.cell.volume();
         let cell_volume = volume / (m0 * m1 * m2) as f64;
         let scale = cell_volume * cell_volume;
-        let deconvolve = self.params.eta / (4.0 * self.xi * self.xi);
-        let freq = |i: usize, m: usize| -> Option<f64> {
-            if m % 2 == 0 && i == m / 2 {
-                None
-            } else if i <= m / 2 {
-                Some(i as f64)
-            } else {
-                Some(i as f64 - m as f64)
-            }
-        };
+        let [d0, d1, d2] = &self.deconvolution;
         let two_pi = 2.0 * PI;
         for i in 0..m0 {
             for j in 0..m1 {
                 for k in 0..h2 {
                     let idx = (i * m1 + j) * h2 + k;
-                    let (Some(fi), Some(fj), Some(fk)) = (freq(i, m0), freq(j, m1), freq(k, m2))
+                    let (Some(fi), Some(fj), Some(fk)) =
+                        (frequency(i, m0), frequency(j, m1), frequency(k, m2))
                     else {
                         spectra
                             .iter_mut()
@@ -304,7 +342,7 @@ impl SpectralEwald {
                             .for_each(|s| s[idx] = Complex::new(0.0, 0.0));
                         continue;
                     }
-                    let factor = scale * (deconvolve * k2).exp();
+                    let factor = scale * d0[i] * d1[j] * d2[k];
                     let [w_uf, w_uo, w_ot] = wave_weights(k2, self.xi, volume).map(|w| w * factor);
                     let sf: [Complex<f64>; 3] = std::array::from_fn(|c| spectra[c][idx]);
                     let st: [Complex<f64>; 3] = std::array::from_fn(|c| spectra[3 + c][idx]);
@@ -328,6 +366,63 @@ impl SpectralEwald {
                     }
                 }
             }
+        }
+    }
+}
+
+/// The signed frequency of grid index `i` of `m` (`None` for the unpaired Nyquist index
+/// of an even grid, which is dropped).
+fn frequency(i: usize, m: usize) -> Option<f64> {
+    if m % 2 == 0 && i == m / 2 {
+        None
+    } else if i <= m / 2 {
+        Some(i as f64)
+    } else {
+        Some(i as f64 - m as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_window_support_follows_the_decades_of_the_tolerance() {
+        // eps = tolerance / 10; P = log10(1/eps) + 1 for powers of ten, at least 4.
+        for (tolerance, support) in [(1e-2, 4), (1e-4, 6), (1e-6, 8), (1e-8, 10), (3e-9, 11)] {
+            assert_eq!(window_support(tolerance), support, "{tolerance:e}");
+        }
+    }
+
+    #[test]
+    fn the_window_transform_is_its_fourier_integral() {
+        // beta = 0 is the box of half-width w: 2 sin(k w) / k exactly.
+        let w = 1.7;
+        let k = [0.3, 1.0, 2.5, 4.0];
+        for (t, k) in window_transform(0.0, 10, w, &k).iter().zip(k) {
+            let exact = 2.0 * (k * w).sin() / k;
+            assert!(
+                (t - exact).abs() < 1e-10 * exact.abs().max(1.0),
+                "{k}: {t} {exact}"
+            );
+        }
+        // The window of 10 points against a rule of 400 nodes, up to the grid's edge
+        // (`k = pi / h`, `k w = 5 pi`), relative to `phi^(0)`.
+        let (z, q) = gauss_legendre(400);
+        let beta = 23.0;
+        let edges = [0.0, 0.5, 1.5, 3.0, 5.0 * PI / w];
+        let tabulated = window_transform(beta, 10, w, &edges);
+        for (t, k) in tabulated.iter().zip(edges) {
+            let fine: f64 = w * z
+                .iter()
+                .zip(&q)
+                .map(|(z, q)| q * window(beta, *z) * (k * w * z).cos())
+                .sum::<f64>();
+            assert!((t - fine).abs() < 1e-12 * tabulated[0], "{k}: {t} {fine}");
+            assert!(
+                *t > 0.0,
+                "the transform stays positive over the grid: {k}: {t}"
+            );
         }
     }
 }

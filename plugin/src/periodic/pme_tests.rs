@@ -52,6 +52,80 @@ fn pme_equals_the_dense_ewald_sum_to_the_tolerance() {
 }
 
 #[test]
+fn the_window_error_per_entry_is_a_fraction_of_the_tolerance() {
+    // The window's share of the error alone, per mobility entry: columns of the wave part
+    // (unit loads on sphere components spread over the cell) with the chosen support
+    // against the same grid and splitting with eight more points, whose own window error
+    // is some 1e-8 of it. Measured 0.17, 0.24, 0.01 and 0.02 of the tolerance at 1e-4,
+    // 1e-6, 1e-8 and 1e-10 (the Gaussian window this one replaced: 0.56, 1.6, 0.34, 2.3);
+    // the bound a third leaves the Ewald truncation, estimated conservatively, the rest.
+    // 1 000 spheres at phi = 0.01 make the default grid (18 to 60 points per axis) wide
+    // enough for the wider window.
+    let cell = PeriodicCell::cubic(74.8).unwrap();
+    let x = random_suspension(1000, &cell, 0.5, 11).unwrap();
+    for tolerance in [1e-4, 1e-6, 1e-8, 1e-10] {
+        let options = PmeOptions {
+            tolerance,
+            ..PmeOptions::default()
+        };
+        let info = PeriodicOperator::new(cell, &x, &options).unwrap().info();
+        let chosen = info.grid;
+        let wider = pme::GridParameters {
+            support: chosen.support + 8,
+            beta: chosen.beta / chosen.support as f64 * (chosen.support + 8) as f64,
+            ..chosen
+        };
+        assert!(
+            chosen.grid.iter().all(|&m| m >= wider.support),
+            "{chosen:?}"
+        );
+        let column = |params, load: usize| {
+            let mut f = vec![0.0; 6 * x.len()];
+            f[load] = 1.0;
+            let mut out = vec![0.0; f.len()];
+            pme::SpectralEwald::new(cell, info.ewald.xi, params).apply(&x, &f, &mut out);
+            out
+        };
+        let error = [0, 1, 2, 3, 4, 5, 600, 1201, 3003, 5999]
+            .into_iter()
+            .map(|load| {
+                let (a, b) = (column(chosen, load), column(wider, load));
+                a.iter()
+                    .zip(&b)
+                    .map(|(p, q)| (p - q).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        eprintln!("window error per entry at tolerance {tolerance:e} ({chosen:?}): {error:e}");
+        assert!(error < tolerance / 3.0, "tol {tolerance:e}: {error:e}");
+    }
+}
+
+#[test]
+fn a_grid_narrower_than_the_window_is_refused() {
+    // At 1e-8 the window has 10 points per axis; with a small splitting parameter a grid
+    // of 8 resolves `k_c` of this small cell but would wrap the window around itself.
+    let cell = PeriodicCell::cubic(6.0).unwrap();
+    let x = random_suspension(4, &cell, 0.5, 3).unwrap();
+    let xi = 0.3;
+    let ewald = choose_parameters(&cell, 1e-8, Some(xi)).unwrap();
+    let needed = pme::needed_grid(&cell, ewald.wave_cutoff);
+    assert!(needed.iter().all(|&n| n <= 8), "{needed:?}");
+    let options = PmeOptions {
+        tolerance: 1e-8,
+        xi: Some(xi),
+        grid: Some(8),
+    };
+    assert!(matches!(
+        PeriodicOperator::new(cell, &x, &options),
+        Err(PeriodicError::GridTooCoarse {
+            grid: 8,
+            needed: 10
+        })
+    ));
+}
+
+#[test]
 fn an_under_resolved_grid_is_refused() {
     let cell = PeriodicCell::cubic(16.0).unwrap();
     let x = random_suspension(10, &cell, 0.1, 4).unwrap();

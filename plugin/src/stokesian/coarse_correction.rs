@@ -20,7 +20,7 @@
 //! of the near field, and spectral Ewald ([`SpectralEwald`], Lindbo & Tornberg 2011)
 //! applies it on a coarse grid (`xi_c` of [`COARSE_XI_PER_SPACING`] over the mean sphere
 //! spacing, entry tolerance [`COARSE_TOLERANCE`]: a few grid points per sphere spacing,
-//! window support 5), so one product costs a fraction of one PME product of `M`.
+//! window support 4), so one product costs a fraction of one PME product of `M`.
 //!
 //! With `P_1^-1` the local preconditioner, the correction is added to its answer (an
 //! additive coarse correction, Smith, Bjorstad & Gropp, *Domain Decomposition*, 1996,

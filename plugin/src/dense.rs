@@ -122,7 +122,9 @@ pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
 /// `Y = A X` for a symmetric `A` of which only the lower triangle (diagonal included) is
 /// read: column `j` contributes `A[j.., j] X[j, c]` to `Y[j.., c]` and
 /// `A[j+1.., j] . X[j+1.., c]` to `Y[j, c]`, one pass over the triangle for all columns of
-/// `X`: column pairs times six right-hand sides in registers (`column_pair`). From order 512
+/// `X`: column pairs times six right-hand sides in registers (`column_pair`), the columns
+/// of `X` left over one at a time by blocks of four matrix columns (`column_block`; 2.3x
+/// faster than column by column at order 792, docs/performance.md). From order 512
 /// the matrix columns are split into one range per thread with equal shares of the
 /// triangle, each summing into its own `Y`.
 pub fn symmetric_lower_times_columns(lower: &Mat<f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {
@@ -223,10 +225,68 @@ impl pulp::WithSimd for LowerColumns<'_> {
             first += RHS_BLOCK;
         }
         for (c, y) in ys.iter_mut().enumerate().skip(first) {
-            for j in columns.clone() {
-                single_column(simd, lower, j, x.col_as_slice(c), y);
+            let x = x.col_as_slice(c);
+            let mut j = columns.start;
+            while j + COLUMN_BLOCK <= columns.end {
+                column_block(simd, lower, j, x, y);
+                j += COLUMN_BLOCK;
+            }
+            for j in j..columns.end {
+                single_column(simd, lower, j, x, y);
             }
         }
+    }
+}
+
+/// Matrix columns carried through one pass over their rows for a single right-hand side
+/// ([`column_block`]): with their four multipliers, four dot-product accumulators, the
+/// four matrix vectors, one `x` and one `y` vector they fit the sixteen AVX2 registers.
+const COLUMN_BLOCK: usize = 4;
+
+/// Columns `j .. j + 4` of the lower triangle times one right-hand side in one pass over
+/// their rows: each `x` and `y` vector is loaded once for eight multiply-adds (the
+/// one-column pass loads both for two).
+#[inline(always)]
+fn column_block<S: pulp::Simd>(simd: S, lower: &Mat<f64>, j: usize, x: &[f64], y: &mut [f64]) {
+    let columns: [&[f64]; COLUMN_BLOCK] = std::array::from_fn(|c| lower.col_as_slice(j + c));
+    // The 4 x 4 diagonal block (lower triangle and its mirror), then rows j + 4 ...
+    for r in 0..COLUMN_BLOCK {
+        for c in 0..=r {
+            let a = columns[c][j + r];
+            y[j + r] += a * x[j + c];
+            if r != c {
+                y[j + c] += a * x[j + r];
+            }
+        }
+    }
+    let start = j + COLUMN_BLOCK;
+    let rows: [&[f64]; COLUMN_BLOCK] = columns.map(|column| &column[start..]);
+    let heads = rows.map(|r| S::as_simd_f64s(r));
+    let head = rows[0].len() - heads[0].1.len();
+    let (x_head, _) = S::as_simd_f64s(&x[start..start + head]);
+    let (y_head, _) = S::as_mut_simd_f64s(&mut y[start..start + head]);
+    let b: [S::f64s; COLUMN_BLOCK] = std::array::from_fn(|c| simd.splat_f64s(x[j + c]));
+    let mut acc = [simd.splat_f64s(0.0); COLUMN_BLOCK];
+    for (k, (xv, yv)) in x_head.iter().zip(y_head.iter_mut()).enumerate() {
+        let v: [S::f64s; COLUMN_BLOCK] = std::array::from_fn(|c| heads[c].0[k]);
+        let mut sum = *yv;
+        for c in 0..COLUMN_BLOCK {
+            sum = simd.mul_add_e_f64s(v[c], b[c], sum);
+            acc[c] = simd.mul_add_e_f64s(v[c], *xv, acc[c]);
+        }
+        *yv = sum;
+    }
+    let mut dots = acc.map(|a| simd.reduce_sum_f64s(a));
+    for t in 0..heads[0].1.len() {
+        let i = start + head + t;
+        for c in 0..COLUMN_BLOCK {
+            let a = heads[c].1[t];
+            y[i] += a * x[j + c];
+            dots[c] += a * x[i];
+        }
+    }
+    for (c, dot) in dots.iter().enumerate() {
+        y[j + c] += dot;
     }
 }
 
@@ -423,11 +483,13 @@ mod tests {
     #[test]
     fn symmetric_product_of_many_columns_is_the_full_product() {
         // Column pairs times blocks of six right-hand sides, the odd last column and the
-        // remainder columns: odd and even orders, 1, 6, 7 and 13 columns, one thread and
-        // several (with two threads, 605 starts the second range at the odd column 177).
+        // remainder columns (blocks of four matrix columns, then single ones): orders of
+        // every residue modulo 4 (12 ends a block of four on the last row), 1, 6, 7 and 13
+        // columns, one thread and several (with two threads, 605 starts the second range
+        // at the odd column 177).
         // The strict upper triangle (7) is never read; `y` starts non-zero and is
         // overwritten. Sums of n terms of size 1: 1e-12.
-        for n in [9, 10, PARALLEL_FROM + 89, PARALLEL_FROM + 93] {
+        for n in [9, 10, 11, 12, PARALLEL_FROM + 89, PARALLEL_FROM + 93] {
             let full = Mat::<f64>::from_fn(n, n, |i, j| ((i.min(j) * 5 + i.max(j)) as f64).cos());
             let lower = Mat::<f64>::from_fn(n, n, |i, j| if i >= j { full[(i, j)] } else { 7.0 });
             for columns in [1, 6, 7, 13] {

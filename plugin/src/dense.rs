@@ -3,7 +3,8 @@
 //! library's set-up cost exceeds the arithmetic (a 22x22 inverse is about 5 000 flops),
 //! and the SIMD products of the reused factorisation's iterations (symmetric matrix times
 //! vector from the lower triangle, dot product); [`rounded_lower`]: the lower triangle in
-//! single precision for the products of conjugate gradients.
+//! single precision for the products of conjugate gradients; [`rounded_factor`]: a Cholesky
+//! factor in single precision for the solves of a preconditioner.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
@@ -15,8 +16,10 @@ use faer::{get_global_parallelism, Conj, Mat, MatMut, MatRef, Par};
 use nalgebra::SMatrix;
 use rayon::prelude::*;
 
+pub mod rounded_factor;
 pub mod rounded_lower;
 
+pub use rounded_factor::RoundedFactor;
 pub use rounded_lower::RoundedLower;
 
 /// The Cholesky factor `L` of a symmetric positive definite matrix, `A = L L^T`, computed
@@ -42,6 +45,11 @@ impl DenseCholesky {
         )
         .map_err(|LltError::NonPositivePivot { index }| index)?;
         Ok(Self { lower })
+    }
+
+    /// The factor `L` (lower triangle; the strict upper one holds what the input had).
+    pub fn lower(&self) -> &Mat<f64> {
+        &self.lower
     }
 
     /// Overwrites `rhs` (columns) with `L^-1 rhs`, half of `A^-1 = L^-T L^-1`: for any

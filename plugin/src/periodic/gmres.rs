@@ -6,9 +6,13 @@
 //! Each cycle builds an orthonormal Krylov basis `V` of `A P^-1` from the current residual
 //! (Arnoldi, modified Gram-Schmidt), reduces the Hessenberg matrix by Givens rotations so
 //! that the least-squares residual `|beta e_1 - H y|` is known at every step, and updates
-//! `x += P^-1 V y`. With right preconditioning that residual is the residual of the
-//! unpreconditioned system, so the tolerance means `|b - A x| / |b|`; at the end of a cycle
-//! the true residual is recomputed (one product) and the solve only stops on it.
+//! `x += Z y` with the preconditioned vectors `z_k = P^-1 v_k` kept (flexible GMRES, Saad
+//! 1993, SIAM J. Sci. Comput. 14:461; Saad's book alg. 9.6): one application of `P^-1`
+//! fewer per cycle than forming `P^-1 (V y)`, and exact for a preconditioner that is not
+//! exactly linear (one applied in single precision). With right preconditioning that
+//! residual is the residual of the unpreconditioned system, so the tolerance means
+//! `|b - A x| / |b|`; at the end of a cycle the true residual is recomputed (one product)
+//! and the solve only stops on it.
 
 use super::solve::{SolveError, SolveInfo};
 
@@ -89,7 +93,7 @@ pub fn gmres(
             b_norm,
             tolerance: options.tolerance,
         };
-        iterations += cycle.run(&mut apply, &mut precondition, &r, beta, &mut work, x);
+        iterations += cycle.run(&mut apply, &mut precondition, &r, beta, x);
     }
 }
 
@@ -107,15 +111,14 @@ impl Cycle {
     /// Builds the Krylov basis of `A P^-1` from the residual `r` (`beta = |r|`), with the
     /// Hessenberg matrix reduced by Givens rotations as it grows, until `steps` steps, the
     /// rotated residual estimate reaching the tolerance or a breakdown; then adds the
-    /// least-squares correction `P^-1 V y` to `x` (`work`, of `x`'s length, is scratch).
-    /// Returns the steps taken (products with `A` in the basis).
+    /// least-squares correction `Z y` to `x`. Returns the steps taken (products with `A`
+    /// in the basis).
     fn run(
         &self,
         apply: &mut impl FnMut(&[f64], &mut [f64]),
         precondition: &mut impl FnMut(&[f64], &mut [f64]),
         r: &[f64],
         beta: f64,
-        work: &mut [f64],
         x: &mut [f64],
     ) -> usize {
         let n = r.len();
@@ -126,12 +129,15 @@ impl Cycle {
         let mut rotations: Vec<(f64, f64)> = Vec::with_capacity(self.steps);
         // Rotated right-hand side beta e_1.
         let mut g = vec![beta];
-        let mut preconditioned = vec![0.0; n];
+        // z_k = P^-1 v_k.
+        let mut preconditioned: Vec<Vec<f64>> = Vec::with_capacity(self.steps);
         let mut taken = 0;
         for k in 0..self.steps {
-            precondition(&basis[k], &mut preconditioned);
+            let mut z = vec![0.0; n];
+            precondition(&basis[k], &mut z);
             let mut w = vec![0.0; n];
-            apply(&preconditioned, &mut w);
+            apply(&z, &mut w);
+            preconditioned.push(z);
             taken += 1;
             let (h, next_norm) = arnoldi_column(&mut w, &basis);
             hessenberg.push(rotate_column(h, &mut rotations, &mut g));
@@ -142,17 +148,12 @@ impl Cycle {
             w.iter_mut().for_each(|v| *v /= next_norm);
             basis.push(w);
         }
-        // x += P^-1 (V y), H y = g.
+        // x += Z y, H y = g.
         let y = back_substitute(&hessenberg, &g);
-        work.iter_mut().for_each(|v| *v = 0.0);
-        for (v, yi) in basis.iter().zip(&y) {
-            for (wi, vi) in work.iter_mut().zip(v) {
-                *wi += yi * vi;
+        for (z, yi) in preconditioned.iter().zip(&y) {
+            for (xi, zi) in x.iter_mut().zip(z) {
+                *xi += yi * zi;
             }
-        }
-        precondition(work, &mut preconditioned);
-        for (xi, pi) in x.iter_mut().zip(&preconditioned) {
-            *xi += pi;
         }
         taken
     }

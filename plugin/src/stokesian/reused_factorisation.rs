@@ -25,7 +25,10 @@
 //! ```
 //!
 //! so an iteration is one product with the lower triangle of `M` and two triangular
-//! solves, `O(N^2)`, where a factorisation is `O(N^3)`. The solve stops at the relative
+//! solves, `O(N^2)`, where a factorisation is `O(N^3)`. The solves use `L` rounded to single
+//! precision ([`RoundedFactor`]: half the bytes of these memory-bound passes); GMRES is the
+//! flexible one, so the rounded preconditioner changes the iterations at most, not the
+//! answer (the same 6-7 iterations as with `L` itself in `bench_reused_factorisation`). The solve stops at the relative
 //! residual [`GMRES_TOLERANCE`] of the block system, so the body velocities are the direct
 //! solve's to about that. When GMRES needs more than [`MAX_ITERATIONS`] (the configuration
 //! has moved too far from the reference), the configuration is factored afresh and becomes
@@ -42,7 +45,7 @@ use super::system::{
     MAX_DENSE_BYTES,
 };
 use super::{Boundary, StokesianSystem};
-use crate::dense::{dot, symmetric_lower_times};
+use crate::dense::{dot, symmetric_lower_times, RoundedFactor};
 use crate::geometry::Configuration;
 use crate::mobility::assemble_lower_into;
 use crate::periodic::{gmres, GmresOptions};
@@ -52,13 +55,14 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector3};
 
 /// Scenes whose far field has at least this many unknowns `n` (spheres times 6 for F/T
 /// models, 11 for F/T/S) are solved with a reused factorisation by time stepping
-/// (`dynamics`). An iteration is three memory-bound passes over `n^2/2` doubles against
-/// the factorisation's `n^3/3` flops. Measured on the 2-core
-/// machine (docs/performance.md): a cold solve (no starting guess) breaks even near 2 000
-/// unknowns; in time stepping, started from the last solution, the README main job
-/// (792 unknowns) takes the same wall time as with direct solves and a quarter less CPU
-/// time. Below, factoring afresh costs no more.
-pub const REUSE_FROM_UNKNOWNS: usize = 700;
+/// (`dynamics`). An iteration is three memory-bound passes over `n^2/2` entries (the
+/// product in double precision, the two solves in single) against the factorisation's
+/// `n^3/3` flops. Measured on the 2-core machine (docs/performance.md, one mobility problem
+/// after a small move, `bench_reused_factorisation`): since the blocked one-vector product
+/// and the single-precision solves of 2026-12-24 the reuse is 1.4x faster than factoring
+/// at 275 unknowns of `sd-fts` and even at 414 of `rpy-ft` (700 before, where it broke even
+/// at 759).
+pub const REUSE_FROM_UNKNOWNS: usize = 400;
 
 /// GMRES iterations after which a configuration is factored afresh instead.
 pub const MAX_ITERATIONS: usize = 24;
@@ -85,6 +89,8 @@ pub struct FactoredReference {
     options: SdOptions,
     body_of: Vec<usize>,
     far: FarField,
+    /// `L` in single precision, for the preconditioner's two solves.
+    rounded: RoundedFactor,
     half: Mat<f64>,
     /// `Y^T Y = Sigma_o^T M_o^-1 Sigma_o`.
     far_body: DMatrix<f64>,
@@ -114,6 +120,7 @@ impl FactoredReference {
         Ok(Some(Self {
             options: *options,
             body_of: parts.body_of,
+            rounded: parts.far.rounded(),
             far: parts.far,
             half: parts.half,
             far_body: parts.far_body,
@@ -158,16 +165,17 @@ impl FactoredReference {
     /// Overwrites the column `z` with `L^-T (z + Y xi)`, the sphere forces of the block
     /// solution (`z = 0`) and of the preconditioner (`z = L^-1 r_f`).
     fn sphere_forces_in_place(&self, z: &mut Mat<f64>, xi: &[f64]) {
+        self.add_half_times(z.col_as_slice_mut(0), xi);
+        self.far.half_solve_transpose_in_place(z.as_mut());
+    }
+
+    /// `z += Y xi`.
+    fn add_half_times(&self, z: &mut [f64], xi: &[f64]) {
         for (k, &xk) in xi.iter().enumerate() {
-            for (zi, yi) in z
-                .col_as_slice_mut(0)
-                .iter_mut()
-                .zip(self.half.col_as_slice(k))
-            {
+            for (zi, yi) in z.iter_mut().zip(self.half.col_as_slice(k)) {
                 *zi += yi * xk;
             }
         }
-        self.far.half_solve_transpose_in_place(z.as_mut());
     }
 
     /// Whether this reference can precondition `config`: the same spheres in the same
@@ -208,7 +216,8 @@ impl SequenceMobility {
     /// The mobility of `config` with `previous` as reference when it serves; factored
     /// afresh otherwise. `Ok(None)` for a model or boundary that has no reusable
     /// factorisation (the multipole rung, a periodic cell) and for a scene whose two
-    /// matrices (the reference's factor and its own) would pass [`MAX_DENSE_BYTES`].
+    /// matrices (the reference's factor and its own) and the factor's single-precision copy
+    /// would pass [`MAX_DENSE_BYTES`].
     pub fn new(
         config: &Configuration,
         options: &SdOptions,
@@ -217,9 +226,11 @@ impl SequenceMobility {
         if options.boundary != Boundary::Free || options.model.multipole_order().is_some() {
             return Ok(None);
         }
-        // The reference's factor and the new configuration's matrix are held together.
+        // The reference's factor (and its single-precision copy) and the new
+        // configuration's matrix are held together.
         let peak = dense_peak_bytes(options.model, config.len(), config.n_bodies());
-        if 2 * peak > MAX_DENSE_BYTES {
+        let rounded = RoundedFactor::bytes_for(config.len() * options.model.truncation().dof());
+        if 2 * peak + rounded > MAX_DENSE_BYTES {
             return Ok(None);
         }
         if let Some(mut reference) = previous.filter(|r| r.serves(config, options)) {
@@ -373,18 +384,19 @@ impl Nearby {
                 *o = s + p;
             }
         };
+        // The module doc's preconditioner with `L` in single precision (flexible GMRES
+        // keeps every preconditioned vector, so the rounding costs iterations at most).
         let precondition = |r: &[f64], out: &mut [f64]| {
             let (r_f, r_xi) = r.split_at(n_f);
-            let mut z = Mat::from_fn(n_f, 1, |i, _| r_f[i]);
-            reference.far.half_solve_in_place(z.as_mut());
+            let (z, out_xi) = out.split_at_mut(n_f);
+            z.copy_from_slice(r_f);
+            reference.rounded.solve_lower_in_place(z);
             let y = &reference.half;
-            let rhs = DVector::from_fn(n_xi, |k, _| {
-                r_xi[k] - dot(y.col_as_slice(k), z.col_as_slice(0))
-            });
+            let rhs = DVector::from_fn(n_xi, |k, _| r_xi[k] - dot(y.col_as_slice(k), z));
             let xi = self.schur.solve(&rhs);
-            reference.sphere_forces_in_place(&mut z, xi.as_slice());
-            out[..n_f].copy_from_slice(z.col_as_slice(0));
-            out[n_f..].copy_from_slice(xi.as_slice());
+            reference.add_half_times(z, xi.as_slice());
+            reference.rounded.solve_lower_transpose_in_place(z);
+            out_xi.copy_from_slice(xi.as_slice());
         };
         let options = GmresOptions {
             tolerance: GMRES_TOLERANCE,

@@ -271,17 +271,18 @@ mod tests {
         }
     }
 
+    /// The Jacobi (diagonal) preconditioner of `A`.
+    fn jacobi(v: &[f64], out: &mut [f64]) {
+        for (k, (o, vk)) in out.iter_mut().zip(v).enumerate() {
+            *o = vk / A[k][k];
+        }
+    }
+
     #[test]
     fn restarts_and_right_preconditioning_reach_the_same_solution() {
         let solution = [0.3, 0.7, -1.1, 2.0, 0.2];
         let mut b = [0.0; 5];
         apply_a(&solution, &mut b);
-        // Jacobi (diagonal) preconditioner.
-        let jacobi = |v: &[f64], out: &mut [f64]| {
-            for (k, (o, vk)) in out.iter_mut().zip(v).enumerate() {
-                *o = vk / A[k][k];
-            }
-        };
         let options = GmresOptions {
             tolerance: 1e-10,
             restart: 2,
@@ -297,6 +298,37 @@ mod tests {
         assert!((r.sqrt() / norm(&b) - info.residual).abs() < 1e-14);
         for (xi, si) in x.iter().zip(solution) {
             assert!((xi - si).abs() < 1e-9, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn a_preconditioner_rounded_to_single_precision_costs_no_accuracy() {
+        // The Jacobi preconditioner applied in single precision is not linear (rounding);
+        // flexible GMRES keeps the vectors it returned, so the solution still reaches 1e-13
+        // in one cycle (no restart) and within one iteration of the exact Jacobi's count.
+        let solution = [0.3, 0.7, -1.1, 2.0, 0.2];
+        let mut b = [0.0; 5];
+        apply_a(&solution, &mut b);
+        let rounded = |v: &[f64], out: &mut [f64]| {
+            jacobi(v, out);
+            out.iter_mut().for_each(|o| *o = f64::from(*o as f32));
+        };
+        let options = GmresOptions {
+            tolerance: 1e-13,
+            restart: 5,
+            max_iterations: 5,
+        };
+        let mut exact = [0.0; 5];
+        let reference = gmres(apply_a, jacobi, &b, &mut exact, &options).unwrap();
+        let mut x = [0.0; 5];
+        let info = gmres(apply_a, rounded, &b, &mut x, &options).unwrap();
+        assert!(info.residual <= 1e-13, "{info:?}");
+        assert!(
+            info.iterations <= reference.iterations + 1,
+            "{info:?} {reference:?}"
+        );
+        for (xi, si) in x.iter().zip(solution) {
+            assert!((xi - si).abs() < 1e-12, "{x:?}");
         }
     }
 

@@ -25,12 +25,13 @@
 //! ```
 //!
 //! so an iteration is one product with the lower triangle of `M` and two triangular
-//! solves, `O(N^2)`, where a factorisation is `O(N^3)`. The solves use `L` rounded to single
-//! precision ([`RoundedFactor`]: half the bytes of these memory-bound passes); GMRES is the
-//! flexible one, so the rounded preconditioner changes the iterations at most, not the
-//! answer (the same 6-7 iterations as with `L` itself in `bench_reused_factorisation`). The solve stops at the relative
-//! residual [`GMRES_TOLERANCE`] of the block system, so the body velocities are the direct
-//! solve's to about that. When GMRES needs more than [`MAX_ITERATIONS`] (the configuration
+//! solves, `O(N^2)`, where a factorisation is `O(N^3)`. The solves use `L` rounded to
+//! single precision ([`RoundedFactor`]: half the bytes of these memory-bound passes);
+//! GMRES is the flexible one, so the rounded preconditioner changes the iterations at
+//! most, not the answer (the same 6-7 iterations as with `L` itself in
+//! `bench_reused_factorisation`). The solve stops at the relative residual
+//! [`GMRES_TOLERANCE`] of the block system, so the body velocities are the direct solve's
+//! to about that. When GMRES needs more than [`MAX_ITERATIONS`] (the configuration
 //! has moved too far from the reference), the configuration is factored afresh and becomes
 //! the reference; when it needed more than [`REFRESH_AFTER`], the next configuration is. A
 //! solve of the same load as the last ones (the bodies' weights and torques) starts from
@@ -59,9 +60,10 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Vector3};
 /// product in double precision, the two solves in single) against the factorisation's
 /// `n^3/3` flops. Measured on the 2-core machine (docs/performance.md, one mobility problem
 /// after a small move, `bench_reused_factorisation`): since the blocked one-vector product
-/// and the single-precision solves of 2026-12-24 the reuse is 1.4x faster than factoring
-/// at 275 unknowns of `sd-fts` and even at 414 of `rpy-ft` (700 before, where it broke even
-/// at 759).
+/// and the single-precision solves of 2026-12-24 the reuse is 1.35-1.43x faster than
+/// factoring at 275-473 unknowns of `sd-fts`, and breaks even for `rpy-ft` (no near field
+/// to amortise) from 414 to 1 032 unknowns, where time stepping's starting guesses then
+/// make it gain (700 before, when `sd-fts` broke even at 759).
 pub const REUSE_FROM_UNKNOWNS: usize = 400;
 
 /// GMRES iterations after which a configuration is factored afresh instead.

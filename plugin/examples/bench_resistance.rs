@@ -13,6 +13,11 @@
 //!   six columns (`n = 11 N`), in double precision and rounded to single precision: the
 //!   step of the conjugate gradients (the single-precision case is skipped with a message
 //!   on a processor without AVX2 and FMA);
+//! - `vector-product`: one product of that lower triangle with one vector, the step of the
+//!   reused factorisation's GMRES (`dense::symmetric_lower_times`);
+//! - `solves-double` / `solves-single`: the preconditioner's two triangular solves of one
+//!   vector with that matrix's Cholesky factor, in double precision and with the factor
+//!   rounded to single precision (`dense::RoundedFactor`);
 //! - `cholesky-faer`: faer's factorisation alone of that matrix (order `n = 11 N`), with its
 //!   rate in GFLOP/s (`n^3 / 3` flops);
 //! - `dgemm-faer`: faer's `n x n` matrix product at the same `n` (`2 n^3` flops), this
@@ -31,7 +36,10 @@ mod common;
 use common::{best_of, peak_memory_mib};
 
 use easd::conjugate_gradients::SpdSolver;
-use easd::dense::{symmetric_lower_times_columns, DenseCholesky, RoundedLower};
+use easd::dense::{
+    symmetric_lower_times, symmetric_lower_times_columns, DenseCholesky, RoundedFactor,
+    RoundedLower,
+};
 use easd::geometry::{random_cluster, Configuration};
 use easd::mobility::{grand_mobility, grand_mobility_lower, Truncation};
 use easd::rigid::RigidMap;
@@ -73,6 +81,10 @@ fn child(case: &str, n: usize, repeats: usize) {
                 far_field_seconds(solver, &positions, repeats)
             } else if let Some(precision) = case.strip_prefix("product-") {
                 product_seconds(precision == "single", &positions, repeats)
+            } else if case == "vector-product" {
+                vector_product_seconds(&positions, repeats)
+            } else if let Some(precision) = case.strip_prefix("solves-") {
+                solves_seconds(precision == "single", &positions, repeats)
             } else if let Some(route) = case.strip_prefix("friction-") {
                 friction_seconds(route == "iterative", &positions, repeats)
             } else if let Some(model) = case.strip_suffix("-mobility") {
@@ -142,6 +154,39 @@ fn product_seconds(single: bool, positions: &[Vector3<f64>], repeats: usize) -> 
         return f64::NAN;
     };
     best_of(repeats, || rounded.times_columns(x.as_ref(), y.as_mut()))
+}
+
+/// One product of the F/T/S grand mobility's lower triangle with one vector, best of
+/// `repeats`.
+fn vector_product_seconds(positions: &[Vector3<f64>], repeats: usize) -> f64 {
+    let lower = grand_mobility_lower(positions, Truncation::Fts);
+    let n = lower.nrows();
+    let x: Vec<f64> = (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
+    let mut y = vec![0.0; n];
+    best_of(repeats, || symmetric_lower_times(&lower, &x, &mut y))
+}
+
+/// `L^-T L^-1 v` for one vector with the Cholesky factor of the F/T/S grand mobility, with
+/// the factor rounded to single precision with `single`, best of `repeats` (factorisation
+/// and rounding not timed).
+fn solves_seconds(single: bool, positions: &[Vector3<f64>], repeats: usize) -> f64 {
+    let cholesky = DenseCholesky::factor(grand_mobility_lower(positions, Truncation::Fts))
+        .expect("positive definite");
+    let n = cholesky.lower().nrows();
+    let v: Vec<f64> = (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
+    if single {
+        let rounded = RoundedFactor::new(&cholesky);
+        return best_of(repeats, || {
+            let mut z = v.clone();
+            rounded.solve_lower_in_place(&mut z);
+            rounded.solve_lower_transpose_in_place(&mut z);
+        });
+    }
+    best_of(repeats, || {
+        let mut z = faer::Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
+        cholesky.solve_lower_in_place(z.as_mut());
+        cholesky.solve_lower_transpose_in_place(z.as_mut());
+    })
 }
 
 /// The far-field body friction `Sigma^T M^-1 Sigma` of one body (F/T/S, assembly included)
@@ -226,6 +271,9 @@ fn main() {
         "friction-iterative",
         "product-double",
         "product-single",
+        "vector-product",
+        "solves-double",
+        "solves-single",
         "cholesky-faer",
         "dgemm-faer",
     ] {

@@ -132,7 +132,7 @@ pub fn symmetric_lower_times(lower: &Mat<f64>, x: &[f64], y: &mut [f64]) {
 /// `A[j+1.., j] . X[j+1.., c]` to `Y[j, c]`, one pass over the triangle for all columns of
 /// `X`: column pairs times six right-hand sides in registers (`column_pair`), the columns
 /// of `X` left over one at a time by blocks of four matrix columns (`column_block`; 2.3x
-/// faster than column by column at order 792, docs/performance.md). From order 512
+/// faster than column by column at order 792, `bench_resistance --child vector-product`). From order 512
 /// the matrix columns are split into one range per thread with equal shares of the
 /// triangle, each summing into its own `Y`.
 pub fn symmetric_lower_times_columns(lower: &Mat<f64>, x: MatRef<'_, f64>, mut y: MatMut<'_, f64>) {

@@ -1,7 +1,8 @@
 //! A Cholesky factor `L` rounded to single precision, for preconditioners: its two
 //! triangular solves read half the bytes of the double-precision factor, and at the orders
 //! where a factor is reused (hundreds to thousands) they are memory-bound (at order 792 on
-//! the 2-core machine 41-67 us against 66-103 us, docs/performance.md). The vector is
+//! the 2-core machine both solves take 74-84 us against 120-138 us, `bench_resistance
+//! --child solves-single 72` and `solves-double`). The vector is
 //! rounded to single precision on the way in and widened on the way out, so the solve is
 //! `L~^-1 v` of the rounded factor to single-precision accuracy, about `1e-7 cond(L)`
 //! relative: a preconditioner's error, which a flexible Krylov method

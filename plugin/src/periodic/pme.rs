@@ -44,10 +44,9 @@ use crate::tensor::FT_DOF;
 pub struct GridParameters {
     /// Grid points per axis.
     pub grid: [usize; 3],
-    /// Window support: grid points per axis per sphere.
+    /// Window support: grid points per axis per sphere (the window's shape is
+    /// `beta = 2.3 P`, module doc).
     pub support: usize,
-    /// Shape parameter `beta` of the window (module doc).
-    pub beta: f64,
 }
 
 /// Most points of a PME grid (2^27: one real grid per component is 1 GiB, the six of
@@ -93,11 +92,7 @@ pub fn choose_grid(
             limit: MAX_GRID_POINTS,
         });
     }
-    Ok(GridParameters {
-        grid,
-        support,
-        beta: BETA_PER_POINT * support as f64,
-    })
+    Ok(GridParameters { grid, support })
 }
 
 /// Window points per axis for the Ewald tolerance `tolerance`: `ceil(log10(1/eps)) + 1`
@@ -107,7 +102,12 @@ fn window_support(tolerance: f64) -> usize {
     (((10.0 / tolerance).log10() - 1e-9).ceil() as usize + 1).max(4)
 }
 
-/// The window of `support` points and shape `beta` at `z = x / w` (module doc).
+/// The shape parameter `beta` of the window of `support` points.
+fn window_beta(support: usize) -> f64 {
+    BETA_PER_POINT * support as f64
+}
+
+/// The window of shape `beta` at `z = x / w` (module doc).
 fn window(beta: f64, z: f64) -> f64 {
     match z.abs() < 1.0 {
         true => (beta * ((1.0 - z * z).sqrt() - 1.0)).exp(),
@@ -177,10 +177,15 @@ impl SpectralEwald {
                 .map(|i| 2.0 * PI * frequency(i, m).unwrap_or(0.0) / side)
                 .collect();
             let half_width = 0.5 * params.support as f64 * side / m as f64;
-            window_transform(params.beta, params.support, half_width, &wave_numbers)
-                .into_iter()
-                .map(|t| 1.0 / (t * t))
-                .collect()
+            window_transform(
+                window_beta(params.support),
+                params.support,
+                half_width,
+                &wave_numbers,
+            )
+            .into_iter()
+            .map(|t| 1.0 / (t * t))
+            .collect()
         });
         Self {
             cell,
@@ -201,11 +206,11 @@ impl SpectralEwald {
         let h = self.cell.sides()[axis] / m as f64;
         let p = self.params.support;
         let start = (x / h - 0.5 * p as f64).floor() as i64 + 1;
-        let half_width = 0.5 * p as f64 * h;
+        let (half_width, beta) = (0.5 * p as f64 * h, window_beta(p));
         let weights = (0..p)
             .map(|q| {
                 let d = (start + q as i64) as f64 * h - x;
-                window(self.params.beta, d / half_width)
+                window(beta, d / half_width)
             })
             .collect();
         let indices = (0..p)

@@ -72,7 +72,6 @@ fn the_window_error_per_entry_is_a_fraction_of_the_tolerance() {
         let chosen = info.grid;
         let wider = pme::GridParameters {
             support: chosen.support + 8,
-            beta: chosen.beta / chosen.support as f64 * (chosen.support + 8) as f64,
             ..chosen
         };
         assert!(

@@ -6,9 +6,10 @@
 //!   velocities; the resistance and a 6x6 solve);
 //! - `far-field-faer` / `far-field-nalgebra`: assembly and Cholesky factorisation of the
 //!   F/T/S grand mobility alone, faer against nalgebra;
-//! - `friction-factored` / `friction-iterative`: the far field's body friction
-//!   `Sigma^T M^-1 Sigma` (assembly included) by the Cholesky factor and by conjugate
-//!   gradients, whatever the size: the two routes of `GRAND_ITERATIVE_FROM`;
+//! - `friction-factored` / `friction-refined` / `friction-iterative`: the far field's body
+//!   friction `Sigma^T M^-1 Sigma` (assembly included) by the Cholesky factor, by the
+//!   single-precision factor with refinement and by conjugate gradients, whatever the
+//!   size: the routes of `GRAND_REFINED_FROM` and `GRAND_ITERATIVE_FROM`;
 //! - `product-double` / `product-single`: one product of that matrix's lower triangle with
 //!   six columns (`n = 11 N`), in double precision and rounded to single precision: the
 //!   step of the conjugate gradients (the single-precision case is skipped with a message
@@ -35,7 +36,7 @@ mod common;
 
 use common::{best_of, peak_memory_mib};
 
-use easd::conjugate_gradients::SpdSolver;
+use easd::conjugate_gradients::{SpdRoute, SpdSolver};
 use easd::dense::{
     symmetric_lower_times, symmetric_lower_times_columns, DenseCholesky, RoundedFactor,
     RoundedLower,
@@ -86,7 +87,7 @@ fn child(case: &str, n: usize, repeats: usize) {
             } else if let Some(precision) = case.strip_prefix("solves-") {
                 solves_seconds(precision == "single", &positions, repeats)
             } else if let Some(route) = case.strip_prefix("friction-") {
-                friction_seconds(route == "iterative", &positions, repeats)
+                friction_seconds(route, &positions, repeats)
             } else if let Some(model) = case.strip_suffix("-mobility") {
                 mobility_seconds(model, positions, repeats)
             } else {
@@ -190,15 +191,22 @@ fn solves_seconds(single: bool, positions: &[Vector3<f64>], repeats: usize) -> f
 }
 
 /// The far-field body friction `Sigma^T M^-1 Sigma` of one body (F/T/S, assembly included)
-/// by conjugate gradients with `iterate`, by the Cholesky factor otherwise, best of
-/// `repeats`.
-fn friction_seconds(iterate: bool, positions: &[Vector3<f64>], repeats: usize) -> f64 {
+/// by `route`: `factored`, `refined` or `iterative` ([`SpdRoute`]), best of `repeats`.
+fn friction_seconds(route: &str, positions: &[Vector3<f64>], repeats: usize) -> f64 {
     let config = Configuration::single_body(positions.to_vec()).expect("valid aggregate");
     let dof = Truncation::Fts.dof();
     let sigma = RigidMap::new(positions, config.body_of(), &config.body_centres(), dof).dense();
     best_of(repeats, || {
         let lower = grand_mobility_lower(positions, Truncation::Fts);
-        SpdSolver::new(lower, iterate, dof, GRAND_COARSE_PER_SPHERE)
+        let route = match route {
+            "factored" => SpdRoute::Factored,
+            "refined" => SpdRoute::Refined,
+            _ => SpdRoute::Iterative {
+                per_sphere: dof,
+                coarse_per_sphere: GRAND_COARSE_PER_SPHERE,
+            },
+        };
+        SpdSolver::new(lower, route)
             .expect("positive definite")
             .friction(sigma.as_ref())
             .expect("converges")
@@ -268,6 +276,7 @@ fn main() {
         "far-field-faer",
         "far-field-nalgebra",
         "friction-factored",
+        "friction-refined",
         "friction-iterative",
         "product-double",
         "product-single",

@@ -2,7 +2,8 @@
 //! preconditioned conjugate gradients, for matrices whose Cholesky factorisation
 //! (`n^3 / 3` flops) costs more than the iterations' products with the assembled matrix
 //! (`2 n^2` flops per column and iteration, one pass over its lower triangle for every six
-//! columns: memory-bound); and [`SpdSolver`], which applies `M^-1` by the factor or by the
+//! columns: memory-bound); and [`SpdSolver`], which applies `M^-1` by the factor, by a
+//! single-precision factor with refinement ([`crate::dense::RefinedCholesky`]) or by the
 //! iterations. Used by the multipole rung's Galerkin matrix and by the grand mobility of one
 //! large body (docs/derivations/multipole.md, docs/performance.md).
 //!
@@ -32,7 +33,7 @@
 //! those of `M`: the variational estimate's error stays `E^T M E`. A processor without
 //! AVX2 and FMA has no rounded copy and iterates in double precision from the start.
 
-use crate::dense::{symmetric_lower_times_columns, DenseCholesky, RoundedLower};
+use crate::dense::{symmetric_lower_times_columns, DenseCholesky, RefinedCholesky, RoundedLower};
 use faer::{Mat, MatMut, MatRef};
 use nalgebra::DMatrix;
 use std::sync::OnceLock;
@@ -48,13 +49,14 @@ const FRICTION_TOLERANCE: f64 = 1e-7;
 /// Relative residual of an iterative solve, whose error is linear in it.
 const SOLVE_TOLERANCE: f64 = 1e-10;
 
-/// How a preconditioned conjugate-gradient solve failed.
+/// How a preconditioned conjugate-gradient solve (or a refinement) failed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum IterationFailure {
-    /// A search direction of zero or negative curvature `p^T M p`: the matrix is not
+    /// A search direction of zero or negative curvature `p^T M p`, or a refinement that
+    /// stalled and a double-precision factorisation that failed: the matrix is not
     /// positive definite.
     NotPositiveDefinite {
-        /// Iteration of the breakdown, counted from 1.
+        /// Iteration (refinement step) of the breakdown, counted from 1.
         iteration: usize,
     },
     /// The iteration limit spent; worst relative residual left.
@@ -332,11 +334,36 @@ fn worst_relative(r: &Mat<f64>, norms: &[f64]) -> f64 {
     relative_residuals(r, norms).into_iter().fold(0.0, f64::max)
 }
 
-/// A symmetric positive definite matrix ready to apply `M^-1`: factored, or kept for
-/// conjugate gradients.
+/// How [`SpdSolver`] applies `M^-1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SpdRoute {
+    /// The Cholesky factor in double precision.
+    Factored,
+    /// The Cholesky factor in single precision, with iterative refinement
+    /// ([`RefinedCholesky`]): the factorisation at twice the rate, for few right-hand sides.
+    Refined,
+    /// Conjugate gradients on the assembled matrix ([`BlockPreconditionedCg`]).
+    Iterative {
+        /// Unknowns per sphere.
+        per_sphere: usize,
+        /// Of them, the preconditioner's exact level.
+        coarse_per_sphere: usize,
+    },
+}
+
+/// A symmetric positive definite matrix ready to apply `M^-1` by one of the [`SpdRoute`]s.
+/// The refined and iterative routes keep the double-precision matrix and fall back on its
+/// factor should they ever fail, so every answer is a double-precision one.
 pub enum SpdSolver {
     /// The Cholesky factor `M = L L^T`.
     Factored(DenseCholesky),
+    /// The single-precision factor inside iterative refinement.
+    Refined {
+        /// The matrix and its rounded factor.
+        refined: Box<RefinedCholesky>,
+        /// The double-precision factor, made only if a refinement ever stalls.
+        fallback: OnceLock<Result<DenseCholesky, usize>>,
+    },
     /// The assembled matrix and its preconditioner.
     Iterative {
         /// The iterations.
@@ -347,27 +374,44 @@ pub enum SpdSolver {
 }
 
 impl SpdSolver {
-    /// Factors `lower`, or with `iterate` prepares its iterations (blocks of `per_sphere`
-    /// unknowns, the first `coarse_per_sphere` of each exact in the preconditioner). Fails
-    /// with the first non-positive pivot.
-    pub fn new(
-        lower: Mat<f64>,
-        iterate: bool,
-        per_sphere: usize,
-        coarse_per_sphere: usize,
-    ) -> Result<Self, usize> {
-        Ok(if iterate {
-            SpdSolver::Iterative {
+    /// Prepares `lower` for `route` (the refined route factors in double precision at once
+    /// when the rounded matrix is not positive definite). Fails with the first
+    /// non-positive pivot.
+    pub fn new(lower: Mat<f64>, route: SpdRoute) -> Result<Self, usize> {
+        Ok(match route {
+            SpdRoute::Factored => SpdSolver::Factored(DenseCholesky::factor(lower)?),
+            SpdRoute::Refined => match RefinedCholesky::factor(lower) {
+                Ok(refined) => SpdSolver::Refined {
+                    refined: Box::new(refined),
+                    fallback: OnceLock::new(),
+                },
+                Err(lower) => SpdSolver::Factored(DenseCholesky::factor(lower)?),
+            },
+            SpdRoute::Iterative {
+                per_sphere,
+                coarse_per_sphere,
+            } => SpdSolver::Iterative {
                 iterations: Box::new(BlockPreconditionedCg::new(
                     lower,
                     per_sphere,
                     coarse_per_sphere,
                 )?),
                 fallback: OnceLock::new(),
-            }
-        } else {
-            SpdSolver::Factored(DenseCholesky::factor(lower)?)
+            },
         })
+    }
+
+    /// The route `M^-1` is applied by (a refined solver whose rounded factorisation failed
+    /// is [`SpdRoute::Factored`]).
+    pub fn route(&self) -> SpdRoute {
+        match self {
+            SpdSolver::Factored(_) => SpdRoute::Factored,
+            SpdSolver::Refined { .. } => SpdRoute::Refined,
+            SpdSolver::Iterative { iterations, .. } => SpdRoute::Iterative {
+                per_sphere: iterations.per_sphere,
+                coarse_per_sphere: iterations.coarse_per_sphere,
+            },
+        }
     }
 
     /// Whether `M^-1` is applied by iterations rather than a factor.
@@ -375,59 +419,88 @@ impl SpdSolver {
         matches!(self, SpdSolver::Iterative { .. })
     }
 
-    /// `B^T M^-1 B`: with the factor as `Y^T Y`, `Y = L^-1 B`; iteratively by the
+    /// `B^T M^-1 B`: with the factor as `Y^T Y`, `Y = L^-1 B`; refined or iteratively by the
     /// variational estimate `B^T X + X^T R` (module docs), symmetrised.
     pub fn friction(&self, b: MatRef<'_, f64>) -> Result<Mat<f64>, IterationFailure> {
-        Ok(match self {
-            SpdSolver::Factored(factor) => {
-                let mut half = b.to_owned();
-                factor.solve_lower_in_place(half.as_mut());
-                half.transpose() * &half
+        let solution = match self {
+            SpdSolver::Factored(factor) => return Ok(factored_friction(factor, b)),
+            SpdSolver::Refined { refined, fallback } => {
+                match refined.solve(b, FRICTION_TOLERANCE) {
+                    Ok(solution) => IterativeSolution {
+                        x: solution.x,
+                        residual: solution.residual,
+                        iterations: solution.steps,
+                    },
+                    Err(stalled) => {
+                        tracing::debug!(?stalled, "refined friction stalled: factoring");
+                        let factor =
+                            fallback.get_or_init(|| DenseCholesky::factor(refined.lower().clone()));
+                        return match factor {
+                            Ok(factor) => Ok(factored_friction(factor, b)),
+                            Err(_) => Err(IterationFailure::NotPositiveDefinite {
+                                iteration: stalled.steps,
+                            }),
+                        };
+                    }
+                }
             }
             SpdSolver::Iterative { iterations, .. } => {
-                let solution = iterations.solve(b, FRICTION_TOLERANCE, MAX_ITERATIONS)?;
-                tracing::debug!(
-                    iterations = solution.iterations,
-                    unknowns = b.nrows(),
-                    "friction by conjugate gradients"
-                );
-                let estimate =
-                    b.transpose() * &solution.x + solution.x.transpose() * &solution.residual;
-                Mat::from_fn(b.ncols(), b.ncols(), |i, j| {
-                    0.5 * (estimate[(i, j)] + estimate[(j, i)])
-                })
+                iterations.solve(b, FRICTION_TOLERANCE, MAX_ITERATIONS)?
             }
-        })
+        };
+        tracing::debug!(
+            iterations = solution.iterations,
+            unknowns = b.nrows(),
+            route = ?self.route(),
+            "friction by the variational estimate"
+        );
+        let estimate = b.transpose() * &solution.x + solution.x.transpose() * &solution.residual;
+        Ok(Mat::from_fn(b.ncols(), b.ncols(), |i, j| {
+            0.5 * (estimate[(i, j)] + estimate[(j, i)])
+        }))
     }
 
-    /// Overwrites `rhs` with `M^-1 rhs`: the factor's two triangular solves, or conjugate
-    /// gradients to relative residual 1e-10; should the iterations ever fail, the kept
-    /// matrix is factored once and used instead, and if that fails too `rhs` is left as it
-    /// was with a warning (a friction computed on the same matrix converged, so neither is
-    /// expected).
+    /// Overwrites `rhs` with `M^-1 rhs`: the factor's two triangular solves, refinement to
+    /// double precision's floor, or conjugate gradients to relative residual 1e-10; should
+    /// a refinement or the iterations ever fail, the kept matrix is factored once and used
+    /// instead, and if that fails too `rhs` is left as it was with a warning (a friction
+    /// computed on the same matrix converged, so neither is expected).
     pub fn solve_in_place(&self, mut rhs: MatMut<'_, f64>) {
-        match self {
-            SpdSolver::Factored(factor) => factor.solve_in_place(rhs),
+        let (fallback, lower) = match self {
+            SpdSolver::Factored(factor) => return factor.solve_in_place(rhs),
+            SpdSolver::Refined { refined, fallback } => match refined.solve(rhs.as_ref(), 0.0) {
+                Ok(solution) => return rhs.copy_from(&solution.x),
+                Err(stalled) => {
+                    tracing::debug!(?stalled, "refined solve stalled: factoring");
+                    (fallback, refined.lower())
+                }
+            },
             SpdSolver::Iterative {
                 iterations,
                 fallback,
             } => match iterations.solve(rhs.as_ref(), SOLVE_TOLERANCE, MAX_ITERATIONS) {
-                Ok(solution) => rhs.copy_from(&solution.x),
+                Ok(solution) => return rhs.copy_from(&solution.x),
                 Err(failure) => {
-                    let factor =
-                        fallback.get_or_init(|| DenseCholesky::factor(iterations.lower().clone()));
-                    match factor {
-                        Ok(factor) => factor.solve_in_place(rhs),
-                        Err(pivot) => tracing::warn!(
-                            ?failure,
-                            pivot,
-                            "iterative solve: iterations and factorisation failed"
-                        ),
-                    }
+                    tracing::debug!(?failure, "iterative solve failed: factoring");
+                    (fallback, iterations.lower())
                 }
             },
+        };
+        match fallback.get_or_init(|| DenseCholesky::factor(lower.clone())) {
+            Ok(factor) => factor.solve_in_place(rhs),
+            Err(pivot) => tracing::warn!(
+                pivot,
+                "solve: refinement or iterations and factorisation failed"
+            ),
         }
     }
+}
+
+/// `B^T M^-1 B = Y^T Y`, `Y = L^-1 B`: symmetric positive semi-definite by construction.
+fn factored_friction(factor: &DenseCholesky, b: MatRef<'_, f64>) -> Mat<f64> {
+    let mut half = b.to_owned();
+    factor.solve_lower_in_place(half.as_mut());
+    half.transpose() * &half
 }
 
 #[cfg(test)]

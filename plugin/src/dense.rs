@@ -4,7 +4,8 @@
 //! and the SIMD products of the reused factorisation's iterations (symmetric matrix times
 //! vector from the lower triangle, dot product); [`rounded_lower`]: the lower triangle in
 //! single precision for the products of conjugate gradients; [`rounded_factor`]: a Cholesky
-//! factor in single precision for the solves of a preconditioner.
+//! factor in single precision for the solves of a preconditioner; [`refined_cholesky`]: a
+//! factor computed in single precision, refined to double-precision solutions.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltError};
@@ -16,9 +17,11 @@ use faer::{get_global_parallelism, Conj, Mat, MatMut, MatRef, Par};
 use nalgebra::SMatrix;
 use rayon::prelude::*;
 
+pub mod refined_cholesky;
 pub mod rounded_factor;
 pub mod rounded_lower;
 
+pub use refined_cholesky::RefinedCholesky;
 pub use rounded_factor::RoundedFactor;
 pub use rounded_lower::RoundedLower;
 

@@ -8,7 +8,7 @@
 
 use super::basis::{rigid_coupling, size};
 use super::propagator::{self_block, PairBlocks};
-use crate::conjugate_gradients::{IterationFailure, SpdSolver};
+use crate::conjugate_gradients::{IterationFailure, SpdRoute, SpdSolver};
 use crate::tensor::FT_DOF;
 use faer::{Mat, MatMut, MatRef};
 use nalgebra::Vector3;
@@ -28,6 +28,27 @@ pub struct MultipoleFarField {
 /// against 0.16 s) and the iterations at 2 880 (`mp-l2`, N = 64: 0.20 s against 0.24 s),
 /// by 2.9x at 9 216 (docs/performance.md).
 pub const ITERATIVE_FROM: usize = 2560;
+
+/// From this many unknowns (and below [`ITERATIVE_FROM`]) the Galerkin matrix is factored in
+/// single precision and its solves refined ([`crate::dense::RefinedCholesky`]): measured on
+/// touching clusters (docs/performance.md), 1.1-1.2x faster than the double-precision
+/// factor at 1 440 unknowns (`mp-l2`, N = 32) and 2 304 (`mp-l3`, N = 32), as the grand
+/// mobility's ([`crate::stokesian::GRAND_REFINED_FROM`]).
+pub const REFINED_FROM: usize = 1000;
+
+/// How a Galerkin matrix of `unknowns` unknowns at `order` is solved.
+fn route(unknowns: usize, order: usize) -> SpdRoute {
+    if unknowns >= ITERATIVE_FROM {
+        SpdRoute::Iterative {
+            per_sphere: size(order),
+            coarse_per_sphere: coarse_per_sphere(order),
+        }
+    } else if unknowns >= REFINED_FROM {
+        SpdRoute::Refined
+    } else {
+        SpdRoute::Factored
+    }
+}
 
 /// Unknowns per sphere of the iterations' exact (coarse) level: its degrees `1 ..= D`
 /// come first in a sphere's vector ([`super::basis::index`]), `3 D (D + 2)` of them
@@ -53,11 +74,11 @@ impl MultipoleFarField {
     /// spheres or round-off).
     pub fn new(positions: &[Vector3<f64>], order: usize) -> Result<Self, usize> {
         let lower = assemble_lower(positions, order);
-        let iterate = lower.nrows() >= ITERATIVE_FROM;
+        let route = route(lower.nrows(), order);
         Ok(Self {
             order,
             spheres: positions.len(),
-            solver: SpdSolver::new(lower, iterate, size(order), coarse_per_sphere(order))?,
+            solver: SpdSolver::new(lower, route)?,
         })
     }
 

@@ -27,7 +27,7 @@ mod tables;
 mod tests;
 
 pub use basis::size as unknowns_per_sphere;
-pub use far_field::{galerkin_bytes, MultipoleFarField, ITERATIVE_FROM};
+pub use far_field::{galerkin_bytes, MultipoleFarField, ITERATIVE_FROM, REFINED_FROM};
 pub use pair::two_sphere_friction;
 pub use tables::MAX_ORDER;
 

@@ -42,5 +42,5 @@ pub use reused_factorisation::{FactoredReference, SequenceMobility, REUSE_FROM_U
 pub(crate) use solution_history::SolutionHistory;
 pub use system::{
     dense_peak_bytes, SdError, SdOptions, SphereLoads, StokesianSystem, GRAND_COARSE_PER_SPHERE,
-    GRAND_ITERATIVE_FROM, MAX_DENSE_BYTES,
+    GRAND_ITERATIVE_FROM, GRAND_REFINED_FROM, MAX_DENSE_BYTES,
 };

@@ -17,12 +17,13 @@ use super::near_field::{
     PairFarField,
 };
 use super::reused_factorisation::ReferenceParts;
-use crate::conjugate_gradients::SpdSolver;
-use crate::dense::RoundedLower;
+use crate::conjugate_gradients::{SpdRoute, SpdSolver};
+use crate::dense::{RefinedCholesky, RoundedLower};
 use crate::geometry::{Configuration, GeometryError};
 use crate::mobility::grand_mobility_lower;
 use crate::multipole::{
     galerkin_bytes, MultipoleFarField, ITERATIVE_FROM as MULTIPOLE_ITERATIVE_FROM,
+    REFINED_FROM as MULTIPOLE_REFINED_FROM,
 };
 use crate::periodic::{EwaldInfo, PeriodicError};
 use crate::rigid::RigidMap;
@@ -120,8 +121,9 @@ pub struct SphereLoads {
 /// models (F/T at the sphere level).
 enum FarFieldOperator {
     Grand(FarField),
-    /// From [`GRAND_ITERATIVE_FROM`] unknowns per body.
-    GrandIterative {
+    /// From [`GRAND_REFINED_FROM`] unknowns per body: refined (single-precision factor),
+    /// from [`GRAND_ITERATIVE_FROM`] by conjugate gradients.
+    GrandSolver {
         solver: Box<SpdSolver>,
         /// `Sigma^T M^-1 Sigma`, computed with the far field (iteratively it can fail, and
         /// failing is reported by [`StokesianSystem::new`]).
@@ -139,7 +141,7 @@ impl FarFieldOperator {
     fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
         match self {
             FarFieldOperator::Grand(far) => far.solve_in_place(rhs),
-            FarFieldOperator::GrandIterative { solver, .. } => solver.solve_in_place(rhs),
+            FarFieldOperator::GrandSolver { solver, .. } => solver.solve_in_place(rhs),
             FarFieldOperator::Multipole { far, .. } => far.solve_in_place(rhs),
         }
     }
@@ -156,7 +158,7 @@ impl FarFieldOperator {
                 let friction = y.transpose() * &y;
                 (Some(y), friction)
             }
-            FarFieldOperator::GrandIterative { body_friction, .. }
+            FarFieldOperator::GrandSolver { body_friction, .. }
             | FarFieldOperator::Multipole { body_friction, .. } => (None, body_friction.clone()),
         };
         let dense = DMatrix::from_fn(friction.nrows(), friction.ncols(), |i, j| friction[(i, j)]);
@@ -174,17 +176,39 @@ impl FarFieldOperator {
 /// and 1.6x at 5 632.
 pub const GRAND_ITERATIVE_FROM: usize = 2800;
 
+/// From this many far-field unknowns per body (and below [`GRAND_ITERATIVE_FROM`]) the
+/// grand mobility of a free-space `rpy`/`sd` system is factored in single precision and its
+/// solves refined to double precision ([`crate::dense::RefinedCholesky`]): the
+/// factorisation's `n^3 / 3` flops at twice the rate, against two single-precision
+/// triangular solves and a product per right-hand side and refinement step (three steps
+/// for a solve, two for a friction) where the double-precision factor needs one
+/// half-solve. Six right-hand sides per body. Measured on one tree body
+/// (docs/performance.md, the friction alone): even at 704 and 880 unknowns (`sd-fts`, N = 64
+/// and 80), ahead by 1.1x at 1 001, 1.25x at 1 408 and 1.3x at 1 760.
+pub const GRAND_REFINED_FROM: usize = 1000;
+
 /// Unknowns per sphere of the grand mobility's exact preconditioner level: the force.
 pub const GRAND_COARSE_PER_SPHERE: usize = 3;
 
-/// Whether the free-space grand mobility of `unknowns` unknowns in `bodies` bodies is
-/// solved iteratively ([`GRAND_ITERATIVE_FROM`]).
-fn grand_iterates(unknowns: usize, bodies: usize) -> bool {
-    unknowns >= GRAND_ITERATIVE_FROM * bodies.max(1)
+/// How the free-space grand mobility of `unknowns` unknowns (`dof` per sphere) in
+/// `bodies` bodies is solved ([`GRAND_REFINED_FROM`], [`GRAND_ITERATIVE_FROM`]).
+fn grand_route(unknowns: usize, bodies: usize, dof: usize) -> SpdRoute {
+    let per_body = unknowns / bodies.max(1);
+    if per_body >= GRAND_ITERATIVE_FROM {
+        SpdRoute::Iterative {
+            per_sphere: dof,
+            coarse_per_sphere: GRAND_COARSE_PER_SPHERE,
+        }
+    } else if per_body >= GRAND_REFINED_FROM {
+        SpdRoute::Refined
+    } else {
+        SpdRoute::Factored
+    }
 }
 
 /// Peak bytes of the dense solve of `spheres` spheres in `bodies` bodies: the far-field
-/// matrix, factored in place (for the multipole rung its Galerkin matrix; when solved
+/// matrix, factored in place (for the multipole rung its Galerkin matrix; refined, also its
+/// factor in single precision; when solved
 /// iteratively also its triangle rounded to single precision, the factored coarse part and
 /// the conjugate gradients' eight vectors per column), the rigid map `Sigma` and its solved copy (`dof N x 6 B` each) and the
 /// `6 B x 6 B` body resistance.
@@ -193,9 +217,12 @@ pub fn dense_peak_bytes(model: Model, spheres: usize, bodies: usize) -> usize {
     let (unknowns, matrix, vectors) = match model.multipole_order() {
         Some(order) => {
             let unknowns = spheres * crate::multipole::unknowns_per_sphere(order);
-            let rounded = match unknowns >= MULTIPOLE_ITERATIVE_FROM {
-                true => RoundedLower::bytes_for(unknowns),
-                false => 0,
+            let rounded = if unknowns >= MULTIPOLE_ITERATIVE_FROM {
+                RoundedLower::bytes_for(unknowns)
+            } else if unknowns >= MULTIPOLE_REFINED_FROM {
+                RefinedCholesky::bytes_for(unknowns) - unknowns.pow(2) * double
+            } else {
+                0
             };
             (
                 unknowns,
@@ -205,14 +232,15 @@ pub fn dense_peak_bytes(model: Model, spheres: usize, bodies: usize) -> usize {
         }
         None => {
             let unknowns = spheres * model.truncation().dof();
-            match grand_iterates(unknowns, bodies) {
-                true => (
+            match grand_route(unknowns, bodies, model.truncation().dof()) {
+                SpdRoute::Iterative { .. } => (
                     unknowns,
                     (unknowns.pow(2) + (GRAND_COARSE_PER_SPHERE * spheres).pow(2)) * double
                         + RoundedLower::bytes_for(unknowns),
                     8,
                 ),
-                false => (unknowns, unknowns.pow(2) * double, 2),
+                SpdRoute::Refined => (unknowns, RefinedCholesky::bytes_for(unknowns), 5),
+                SpdRoute::Factored => (unknowns, unknowns.pow(2) * double, 2),
             }
         }
     };
@@ -361,27 +389,29 @@ impl Parts {
             &config.body_centres(),
             truncation.dof(),
         );
-        let far_field =
-            if iterate && grand_iterates(positions.len() * truncation.dof(), config.n_bodies()) {
-                let solver = SpdSolver::new(
-                    grand_mobility_lower(positions, truncation),
-                    true,
-                    truncation.dof(),
-                    GRAND_COARSE_PER_SPHERE,
-                )
+        let route = match iterate {
+            true => grand_route(
+                positions.len() * truncation.dof(),
+                config.n_bodies(),
+                truncation.dof(),
+            ),
+            false => SpdRoute::Factored,
+        };
+        let far_field = if route != SpdRoute::Factored {
+            let solver = SpdSolver::new(grand_mobility_lower(positions, truncation), route)
                 .map_err(not_positive_definite)?;
-                let body_friction = solver
-                    .friction(rigid.dense().as_ref())
-                    .map_err(|failure| SdError::FarFieldIterations { failure })?;
-                FarFieldOperator::GrandIterative {
-                    solver: Box::new(solver),
-                    body_friction,
-                }
-            } else {
-                FarFieldOperator::Grand(
-                    FarField::new(positions, truncation).map_err(not_positive_definite)?,
-                )
-            };
+            let body_friction = solver
+                .friction(rigid.dense().as_ref())
+                .map_err(|failure| SdError::FarFieldIterations { failure })?;
+            FarFieldOperator::GrandSolver {
+                solver: Box::new(solver),
+                body_friction,
+            }
+        } else {
+            FarFieldOperator::Grand(
+                FarField::new(positions, truncation).map_err(not_positive_definite)?,
+            )
+        };
         Ok(Self {
             rigid,
             far_field,
@@ -641,61 +671,98 @@ impl StokesianSystem {
 mod tests {
     use super::*;
 
-    /// The body resistance and the sphere loads of one large body by conjugate gradients
-    /// against the factored grand mobility of the same system. Tolerances: the friction's
+    /// The body resistance and the sphere loads of one large body by the refined
+    /// single-precision factor and by conjugate gradients against the factored grand
+    /// mobility of the same system. Tolerances: by conjugate gradients the friction's
     /// variational estimate is off by the square of its 1e-7 residual (1e-9 of the largest
-    /// diagonal is 100x that); the sphere loads come from a solve to residual 1e-10, so
-    /// 1e-7 of the largest load allows a condition number of 1 000.
+    /// diagonal is 100x that), and the sphere loads come from a solve to residual 1e-10, so
+    /// 1e-7 of the largest load allows a condition number of 1 000; refined, the friction's
+    /// residual is 1e-7 or less and the loads' solve reaches double precision's floor, so
+    /// both are the factor's to round-off amplified by the condition number (1e-12 and
+    /// 1e-11 allow `cond` 1e3-1e4; measured 6e-16 and 7e-15).
     #[test]
-    fn conjugate_gradients_give_the_factored_body_resistance_and_loads() {
-        for (model, spheres) in [(Model::SdFts, 256), (Model::RpyFt, 467)] {
+    fn refined_and_iterative_routes_give_the_factored_body_resistance_and_loads() {
+        for (model, spheres, refined) in [
+            (Model::SdFts, 128, true),
+            (Model::SdFts, 256, false),
+            (Model::RpyFt, 467, false),
+        ] {
             let unknowns = spheres * model.truncation().dof();
-            assert!(
-                grand_iterates(unknowns, 1),
+            let route = grand_route(unknowns, 1, model.truncation().dof());
+            assert_eq!(
+                route == SpdRoute::Refined,
+                refined,
                 "{model:?}: {unknowns} unknowns"
             );
+            let (resistance_tolerance, load_tolerance) = match refined {
+                true => (1e-12, 1e-11),
+                false => (1e-9, 1e-7),
+            };
             let positions = crate::geometry::random_cluster(spheres, 11, 0.0, 0.0);
             let config = Configuration::single_body(positions).expect("valid body");
             let options = SdOptions {
                 model,
                 ..SdOptions::default()
             };
-            let iterative = StokesianSystem::new(&config, &options).expect("converges");
-            assert!(matches!(
-                iterative.far_field,
-                FarFieldOperator::GrandIterative { .. }
-            ));
+            let solved = StokesianSystem::new(&config, &options).expect("converges");
+            match &solved.far_field {
+                FarFieldOperator::GrandSolver { solver, .. } => assert_eq!(solver.route(), route),
+                _ => panic!("{model:?}: not solved by {route:?}"),
+            }
             let factored = StokesianSystem::factored(&config, &options).expect("factors");
             assert!(matches!(factored.far_field, FarFieldOperator::Grand(_)));
-            let (r_it, r_f) = (iterative.body_resistance(), factored.body_resistance());
+            let (r_s, r_f) = (solved.body_resistance(), factored.body_resistance());
             let scale = (0..6).map(|i| r_f[(i, i)]).fold(0.0, f64::max);
-            let error = (&r_it - &r_f).abs().max() / scale;
-            assert!(error < 1e-9, "{model:?} resistance: {error:.1e}");
+            let error = (&r_s - &r_f).abs().max() / scale;
+            assert!(
+                error < resistance_tolerance,
+                "{model:?} resistance: {error:.1e}"
+            );
             let xi = [0.3, -0.2, 1.0, 0.05, 0.1, -0.07];
             let strain = [0.0; 5];
-            let loads_it = iterative.sphere_loads(&xi, &strain).expect("loads");
+            let loads_s = solved.sphere_loads(&xi, &strain).expect("loads");
             let loads_f = factored.sphere_loads(&xi, &strain).expect("loads");
             let largest = loads_f.force.iter().map(|f| f.norm()).fold(0.0, f64::max);
             for (name, a, b) in [
-                ("force", &loads_it.force, &loads_f.force),
-                ("torque", &loads_it.torque, &loads_f.torque),
+                ("force", &loads_s.force, &loads_f.force),
+                ("torque", &loads_s.torque, &loads_f.torque),
             ] {
                 let worst = a
                     .iter()
                     .zip(b)
                     .map(|(x, y)| (x - y).norm())
                     .fold(0.0, f64::max);
-                assert!(worst < 1e-7 * largest, "{model:?} {name}: {worst:.1e}");
+                assert!(
+                    worst < load_tolerance * largest,
+                    "{model:?} {name}: {worst:.1e}"
+                );
             }
         }
     }
 
     #[test]
-    fn the_grand_mobility_iterates_from_its_threshold_per_body() {
-        // Each body adds six right-hand sides, one more pass over the matrix per iteration.
-        assert!(!grand_iterates(GRAND_ITERATIVE_FROM - 1, 1));
-        assert!(grand_iterates(GRAND_ITERATIVE_FROM, 1));
-        assert!(!grand_iterates(2 * GRAND_ITERATIVE_FROM - 1, 2));
-        assert!(grand_iterates(2 * GRAND_ITERATIVE_FROM, 2));
+    fn the_grand_mobility_routes_change_at_their_thresholds_per_body() {
+        // Each body adds six right-hand sides, one more pass over the matrix per iteration
+        // or refinement step.
+        let route = |unknowns, bodies| grand_route(unknowns, bodies, 11);
+        let iterative = SpdRoute::Iterative {
+            per_sphere: 11,
+            coarse_per_sphere: GRAND_COARSE_PER_SPHERE,
+        };
+        for bodies in [1, 2] {
+            assert_eq!(
+                route(bodies * GRAND_REFINED_FROM - 1, bodies),
+                SpdRoute::Factored
+            );
+            assert_eq!(
+                route(bodies * GRAND_REFINED_FROM, bodies),
+                SpdRoute::Refined
+            );
+            assert_eq!(
+                route(bodies * GRAND_ITERATIVE_FROM - 1, bodies),
+                SpdRoute::Refined
+            );
+            assert_eq!(route(bodies * GRAND_ITERATIVE_FROM, bodies), iterative);
+        }
     }
 }

@@ -17,8 +17,8 @@
 //! - `vector-product`: one product of that lower triangle with one vector, the step of the
 //!   reused factorisation's GMRES (`dense::symmetric_lower_times`);
 //! - `solves-double` / `solves-single`: the preconditioner's two triangular solves of one
-//!   vector with that matrix's Cholesky factor, in double precision and with the factor
-//!   rounded to single precision (`dense::RoundedFactor`);
+//!   vector with that matrix's Cholesky factor in double precision, and with the factor of
+//!   the matrix rounded to single precision, computed in single (`dense::RoundedFactor`);
 //! - `cholesky-faer`: faer's factorisation alone of that matrix (order `n = 11 N`), with its
 //!   rate in GFLOP/s (`n^3 / 3` flops);
 //! - `dgemm-faer`: faer's `n x n` matrix product at the same `n` (`2 n^3` flops), this
@@ -168,21 +168,21 @@ fn vector_product_seconds(positions: &[Vector3<f64>], repeats: usize) -> f64 {
 }
 
 /// `L^-T L^-1 v` for one vector with the Cholesky factor of the F/T/S grand mobility, with
-/// the factor rounded to single precision with `single`, best of `repeats` (factorisation
-/// and rounding not timed).
+/// with `single` the factor of the matrix rounded to single precision, best of `repeats`
+/// (factorisation not timed).
 fn solves_seconds(single: bool, positions: &[Vector3<f64>], repeats: usize) -> f64 {
-    let cholesky = DenseCholesky::factor(grand_mobility_lower(positions, Truncation::Fts))
-        .expect("positive definite");
-    let n = cholesky.lower().nrows();
+    let lower = grand_mobility_lower(positions, Truncation::Fts);
+    let n = lower.nrows();
     let v: Vec<f64> = (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
     if single {
-        let rounded = RoundedFactor::new(&cholesky);
+        let rounded = RoundedFactor::factor(&lower).expect("positive definite");
         return best_of(repeats, || {
             let mut z = v.clone();
             rounded.solve_lower_in_place(&mut z);
             rounded.solve_lower_transpose_in_place(&mut z);
         });
     }
+    let cholesky = DenseCholesky::factor(lower).expect("positive definite");
     best_of(repeats, || {
         let mut z = faer::Mat::<f64>::from_fn(n, 1, |i, _| v[i]);
         cholesky.solve_lower_in_place(z.as_mut());

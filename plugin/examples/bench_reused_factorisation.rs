@@ -67,13 +67,11 @@ fn main() {
         let mut reused = f64::INFINITY;
         for _ in 0..repeats {
             let reference = SequenceMobility::new(&start, &sd, None)
-                .expect("system")
                 .expect("a reusable model")
                 .into_reference();
             let t = std::time::Instant::now();
-            let mut next = SequenceMobility::new(&moved, &sd, Some(reference))
-                .expect("system")
-                .expect("a reusable model");
+            let mut next =
+                SequenceMobility::new(&moved, &sd, Some(reference)).expect("a reusable model");
             std::hint::black_box(next.solve(&load).expect("solve"));
             reused = reused.min(t.elapsed().as_secs_f64());
             assert_eq!(next.factorisations(), 0, "the reference serves");

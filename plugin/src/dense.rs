@@ -35,18 +35,7 @@ impl DenseCholesky {
     /// Factors `lower` (only its lower triangle is read). Fails with the index of the first
     /// non-positive pivot.
     pub fn factor(mut lower: Mat<f64>) -> Result<Self, usize> {
-        let n = lower.nrows();
-        let par = parallelism_from(n, PARALLEL_FACTOR_FROM);
-        let mut buffer =
-            MemBuffer::new(cholesky_in_place_scratch::<f64>(n, par, Default::default()));
-        cholesky_in_place(
-            lower.as_mut(),
-            Default::default(),
-            par,
-            MemStack::new(&mut buffer),
-            Default::default(),
-        )
-        .map_err(|LltError::NonPositivePivot { index }| index)?;
+        cholesky_lower_in_place(lower.as_mut())?;
         Ok(Self { lower })
     }
 
@@ -82,6 +71,26 @@ impl DenseCholesky {
             MemStack::new(&mut buffer),
         );
     }
+}
+
+/// Overwrites the lower triangle of `lower` with its Cholesky factor (faer, in place, both
+/// threads from [`PARALLEL_FACTOR_FROM`]); fails with the index of the first non-positive
+/// pivot. In either precision.
+fn cholesky_lower_in_place<T: faer::traits::ComplexField>(
+    lower: MatMut<'_, T>,
+) -> Result<(), usize> {
+    let n = lower.nrows();
+    let par = parallelism_from(n, PARALLEL_FACTOR_FROM);
+    let mut buffer = MemBuffer::new(cholesky_in_place_scratch::<T>(n, par, Default::default()));
+    cholesky_in_place(
+        lower,
+        Default::default(),
+        par,
+        MemStack::new(&mut buffer),
+        Default::default(),
+    )
+    .map(|_| ())
+    .map_err(|LltError::NonPositivePivot { index }| index)
 }
 
 /// Below this order the solves and the products run on one thread: the threads'

@@ -18,12 +18,7 @@
 //! must reach) means `2^-24 cond(A)` is not small, and the solve reports it so that the
 //! caller factors in double precision instead.
 
-use super::{parallelism, parallelism_from, symmetric_lower_times_columns, PARALLEL_FACTOR_FROM};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-};
+use super::{symmetric_lower_times_columns, RoundedFactor};
 use faer::{Mat, MatRef};
 
 /// Refinement steps before a solve is given up; far above the three measured.
@@ -32,7 +27,7 @@ const MAX_STEPS: usize = 30;
 /// `A` in double precision (lower triangle) with the Cholesky factor of its rounding.
 pub struct RefinedCholesky {
     lower: Mat<f64>,
-    rounded_factor: Mat<f32>,
+    rounded: RoundedFactor,
     /// `|A|_inf`, the largest absolute row sum.
     norm: f64,
 }
@@ -60,43 +55,13 @@ impl RefinedCholesky {
     /// Rounds `lower` (its lower triangle) to single precision and factors the rounding.
     /// Fails, handing `lower` back, when the rounded matrix has a non-positive pivot.
     pub fn factor(lower: Mat<f64>) -> Result<Self, Mat<f64>> {
-        let n = lower.nrows();
-        let mut rounded = Mat::<f32>::zeros(n, n);
-        // `|A|_inf` from the triangle: column `j` below the diagonal adds to rows `j+1..`
-        // and, summed, to row `j` (four partial sums, so that the loop vectorises).
-        let mut row_sums = vec![0.0f64; n];
-        for j in 0..n {
-            let source = &lower.col_as_slice(j)[j..];
-            for (t, &a) in rounded.col_as_slice_mut(j)[j..].iter_mut().zip(source) {
-                *t = a as f32;
-            }
-            let mut partial = [0.0f64; 4];
-            let below = &source[1..];
-            for (rows, values) in row_sums[j + 1..].chunks_mut(4).zip(below.chunks(4)) {
-                for (k, (row, a)) in rows.iter_mut().zip(values).enumerate() {
-                    *row += a.abs();
-                    partial[k] += a.abs();
-                }
-            }
-            row_sums[j] += source[0].abs() + partial.iter().sum::<f64>();
-        }
-        let par = parallelism_from(n, PARALLEL_FACTOR_FROM);
-        let mut buffer =
-            MemBuffer::new(cholesky_in_place_scratch::<f32>(n, par, Default::default()));
-        let factored = cholesky_in_place(
-            rounded.as_mut(),
-            Default::default(),
-            par,
-            MemStack::new(&mut buffer),
-            Default::default(),
-        );
-        match factored {
-            Ok(_) => Ok(Self {
+        match RoundedFactor::factor(&lower) {
+            Some(rounded) => Ok(Self {
+                norm: infinity_norm(&lower),
                 lower,
-                rounded_factor: rounded,
-                norm: row_sums.into_iter().fold(0.0, f64::max),
+                rounded,
             }),
-            Err(_) => Err(lower),
+            None => Err(lower),
         }
     }
 
@@ -108,7 +73,7 @@ impl RefinedCholesky {
     /// Bytes held for a matrix of order `n`: the triangle in double precision and the
     /// factor in single.
     pub fn bytes_for(n: usize) -> usize {
-        n * n * (std::mem::size_of::<f64>() + std::mem::size_of::<f32>())
+        n * n * std::mem::size_of::<f64>() + RoundedFactor::bytes_for(n)
     }
 
     /// Solves `A X = B` until every column's residual is within `tolerance` of `|b|_inf`
@@ -129,23 +94,9 @@ impl RefinedCholesky {
         let mut product = Mat::<f64>::zeros(n, columns);
         let mut excess = f64::INFINITY;
         for steps in 1..=MAX_STEPS {
-            let mut correction = Mat::<f32>::from_fn(n, columns, |i, c| residual[(i, c)] as f32);
-            let par = parallelism(n);
-            solve_lower_triangular_in_place(self.rounded_factor.as_ref(), correction.as_mut(), par);
-            solve_upper_triangular_in_place(
-                self.rounded_factor.transpose(),
-                correction.as_mut(),
-                par,
-            );
-            for c in 0..columns {
-                for (xi, &di) in x
-                    .col_as_slice_mut(c)
-                    .iter_mut()
-                    .zip(correction.col_as_slice(c))
-                {
-                    *xi += f64::from(di);
-                }
-            }
+            let mut correction = residual.clone();
+            self.rounded.solve_columns_in_place(correction.as_mut());
+            x += &correction;
             symmetric_lower_times_columns(&self.lower, x.as_ref(), product.as_mut());
             let previous = excess;
             excess = 0.0;
@@ -177,6 +128,26 @@ impl RefinedCholesky {
             excess,
         })
     }
+}
+
+/// `|A|_inf` of a symmetric matrix from its lower triangle: column `j` below the diagonal
+/// adds to rows `j+1..` and, summed, to row `j` (four partial sums, so that the loop
+/// vectorises).
+fn infinity_norm(lower: &Mat<f64>) -> f64 {
+    let n = lower.nrows();
+    let mut row_sums = vec![0.0f64; n];
+    for j in 0..n {
+        let column = &lower.col_as_slice(j)[j..];
+        let mut partial = [0.0f64; 4];
+        for (rows, values) in row_sums[j + 1..].chunks_mut(4).zip(column[1..].chunks(4)) {
+            for (k, (row, a)) in rows.iter_mut().zip(values).enumerate() {
+                *row += a.abs();
+                partial[k] += a.abs();
+            }
+        }
+        row_sums[j] += column[0].abs() + partial.iter().sum::<f64>();
+    }
+    row_sums.into_iter().fold(0.0, f64::max)
 }
 
 fn inf_norm<'a>(values: impl Iterator<Item = &'a f64>) -> f64 {

@@ -292,7 +292,7 @@ impl SceneMobility {
         let all_free = free.iter().all(|&f| f);
         let unknowns = config.len() * sd.model.truncation().dof();
         if all_free && unknowns >= REUSE_FROM_UNKNOWNS {
-            if let Some(sequence) = SequenceMobility::new(config, sd, warm.reference.take())? {
+            if let Some(sequence) = SequenceMobility::new(config, sd, warm.reference.take()) {
                 return Ok(Self::Reused(Box::new(sequence)));
             }
         }

@@ -2,7 +2,7 @@
 //! (dense Cholesky, faer), and applied as `M^-1` by two triangular solves. The explicit
 //! inverse is never formed; only the lower triangle of `M` is assembled.
 
-use crate::dense::{DenseCholesky, RoundedFactor};
+use crate::dense::DenseCholesky;
 use crate::mobility::{grand_mobility_lower, Truncation};
 use faer::{Mat, MatMut};
 use nalgebra::Vector3;
@@ -31,16 +31,6 @@ impl FarField {
     /// `Y = L^-1 B` ([`DenseCholesky::solve_lower_in_place`]).
     pub fn half_solve_in_place(&self, rhs: MatMut<'_, f64>) {
         self.factor.solve_lower_in_place(rhs);
-    }
-
-    /// Overwrites `rhs` with `L^-T rhs`: `M^-1 = L^-T L^-1`.
-    pub fn half_solve_transpose_in_place(&self, rhs: MatMut<'_, f64>) {
-        self.factor.solve_lower_transpose_in_place(rhs);
-    }
-
-    /// The factor `L` rounded to single precision (for a preconditioner's solves).
-    pub fn rounded(&self) -> RoundedFactor {
-        RoundedFactor::new(&self.factor)
     }
 
     /// Overwrites `rhs` (columns of grand velocities) with `M^-1 rhs`.

@@ -1,6 +1,6 @@
 //! The free-space mobility problem of a configuration near one already factored. Time
 //! stepping moves the spheres little from one evaluation to the next, so the far-field
-//! factorisation of an earlier configuration, the *reference* (`M_o = L L^T`,
+//! factorisation of an earlier configuration, the *reference* (`M_o ~ L L^T`,
 //! `Y = L^-1 Sigma_o`), preconditions the new configuration's system instead of being
 //! repeated.
 //!
@@ -15,9 +15,9 @@
 //! ```
 //!
 //! (eliminating `f = M^-1 Sigma xi` gives back `R_body xi = F`). GMRES solves it with the
-//! new configuration's `M`, `Sigma` and `P`, right-preconditioned by the exact inverse of
-//! the same system with the reference's `M_o` and `Sigma_o` and the new `P` (lubrication
-//! changes fastest near contact, and its body block is cheap): for a residual
+//! configuration's `M`, `Sigma` and `P`, right-preconditioned by the exact inverse of the
+//! same system with the reference's `L L^T` and `Sigma_o` and the configuration's `P`
+//! (lubrication changes fastest near contact, and its body block is cheap): for a residual
 //! `(r_f, r_xi)`,
 //!
 //! ```text
@@ -25,20 +25,23 @@
 //! ```
 //!
 //! so an iteration is one product with the lower triangle of `M` and two triangular
-//! solves, `O(N^2)`, where a factorisation is `O(N^3)`. The solves use `L` rounded to
-//! single precision ([`RoundedFactor`]: half the bytes of these memory-bound passes);
-//! GMRES is the flexible one, so the rounded preconditioner changes the iterations at
-//! most, not the answer (the same 6-7 iterations as with `L` itself in
-//! `bench_reused_factorisation`). The solve stops at the relative residual
-//! [`GMRES_TOLERANCE`] of the block system, so the body velocities are the direct solve's
-//! to about that. When GMRES needs more than [`MAX_ITERATIONS`] (the configuration
-//! has moved too far from the reference), the configuration is factored afresh and becomes
-//! the reference; when it needed more than [`REFRESH_AFTER`], the next configuration is. A
-//! solve of the same load as the last ones (the bodies' weights and torques) starts from
-//! their block solutions extrapolated to the new configuration ([`SolutionHistory`]), which
+//! solves, `O(N^2)`, where a factorisation is `O(N^3)`. The reference's factor is that of
+//! `M_o` rounded to single precision, computed in single precision ([`RoundedFactor`]:
+//! twice the SIMD lanes of a double-precision factorisation, and half the bytes for the
+//! memory-bound solves); GMRES is the flexible one, so the rounding changes the iterations
+//! at most, not the answer. The reference's own configuration is solved the same way (its
+//! preconditioner differs from its system only by the rounding: 1-3 iterations). The solve
+//! stops at the relative residual [`GMRES_TOLERANCE`] of the block system, so the body
+//! velocities are the direct solve's to about that. When GMRES needs more than
+//! [`MAX_ITERATIONS`] (the configuration has moved too far from the reference), the
+//! configuration is factored afresh and becomes the reference; when it needed more than
+//! [`REFRESH_AFTER`], the next configuration is; should GMRES fail even with the
+//! configuration's own factor (or that factor or `S` not be positive definite in single
+//! precision), the load is solved directly ([`StokesianSystem::body_velocities`]). A solve
+//! of the same load as the last ones (the bodies' weights and torques) starts from their
+//! block solutions extrapolated to the new configuration ([`SolutionHistory`]), which
 //! leaves a residual second order in the move.
 
-use super::far_field::FarField;
 use super::iterative::GMRES_TOLERANCE;
 use super::solution_history::SolutionHistory;
 use super::system::{
@@ -72,32 +75,16 @@ pub const MAX_ITERATIONS: usize = 24;
 /// GMRES iterations beyond which the reference is refreshed at the next configuration.
 pub const REFRESH_AFTER: usize = 8;
 
-/// What [`StokesianSystem::into_reference_parts`] hands over from a factored system.
-pub(crate) struct ReferenceParts {
-    /// `M_o = L L^T`.
-    pub far: FarField,
-    /// Body of each sphere.
-    pub body_of: Vec<usize>,
-    /// `Y = L^-1 Sigma_o`.
-    pub half: Mat<f64>,
-    /// `Y^T Y`.
-    pub far_body: DMatrix<f64>,
-    /// `R_body` at the reference.
-    pub resistance: DMatrix<f64>,
-}
-
 /// An earlier configuration's factored far field, kept to precondition the ones after it.
 pub struct FactoredReference {
     options: SdOptions,
     body_of: Vec<usize>,
-    far: FarField,
-    /// `L` in single precision, for the preconditioner's two solves.
+    /// `L`: `M_o` rounded to single precision and factored in single precision.
     rounded: RoundedFactor,
+    /// `Y = L^-1 Sigma_o`.
     half: Mat<f64>,
-    /// `Y^T Y = Sigma_o^T M_o^-1 Sigma_o`.
+    /// `Y^T Y`, the preconditioner's far-field body friction.
     far_body: DMatrix<f64>,
-    /// Cholesky factor of `R_body` at the reference (its own mobility problems).
-    direct: Cholesky<f64, Dyn>,
     /// True once a solve needed more than [`REFRESH_AFTER`] iterations.
     stale: bool,
     /// The last load solved for and its block solutions `[f; xi]` at the last
@@ -108,29 +95,29 @@ pub struct FactoredReference {
 }
 
 impl FactoredReference {
-    /// Factors `config` (free space, an `rpy`/`sd` model); `Ok(None)` for a model or
-    /// boundary without a reusable factorisation (the multipole rung, a periodic cell).
-    fn factor(config: &Configuration, options: &SdOptions) -> Result<Option<Self>, SdError> {
-        let Some(parts) = StokesianSystem::factored(config, options)?.into_reference_parts() else {
-            return Ok(None);
-        };
-        let direct = parts
-            .resistance
-            .clone()
-            .cholesky()
-            .ok_or(SdError::BodyResistanceNotPositiveDefinite)?;
-        Ok(Some(Self {
+    /// Factors the configuration of `parts` (its `M` rounded to single precision) into a
+    /// reference and returns it with the configuration's own block system; `None` when
+    /// the rounded `M` or the preconditioner's `S` is not positive definite.
+    fn factor(options: &SdOptions, body_of: &[usize], parts: Parts) -> Option<(Self, Nearby)> {
+        let rounded = RoundedFactor::factor(&parts.lower)?;
+        let mut half = parts.rigid.dense();
+        rounded.solve_lower_columns_in_place(half.as_mut());
+        let nb = half.ncols();
+        let far_body = DMatrix::from_fn(nb, nb, |i, j| {
+            dot(half.col_as_slice(i), half.col_as_slice(j))
+        });
+        let reference = Self {
             options: *options,
-            body_of: parts.body_of,
-            rounded: parts.far.rounded(),
-            far: parts.far,
-            half: parts.half,
-            far_body: parts.far_body,
-            direct,
+            body_of: body_of.to_vec(),
+            rounded,
+            half,
+            far_body,
             stale: false,
             solved: None,
             spare: None,
-        }))
+        };
+        let nearby = Nearby::new(parts, &reference).ok()?;
+        Some((reference, nearby))
     }
 
     /// Records the block solution `x` of `load` at sphere centres `centres`; another load
@@ -156,21 +143,6 @@ impl FactoredReference {
         solved.history.guess(centres, len, |p, q| p - q)
     }
 
-    /// `[f; xi]` at the reference for body velocities `xi`: `f = M_o^-1 Sigma_o xi =
-    /// L^-T Y xi`.
-    fn block_solution(&self, xi: &[f64]) -> Vec<f64> {
-        let mut f = Mat::zeros(self.half.nrows(), 1);
-        self.sphere_forces_in_place(&mut f, xi);
-        f.col_as_slice(0).iter().chain(xi).copied().collect()
-    }
-
-    /// Overwrites the column `z` with `L^-T (z + Y xi)`, the sphere forces of the block
-    /// solution (`z = 0`) and of the preconditioner (`z = L^-1 r_f`).
-    fn sphere_forces_in_place(&self, z: &mut Mat<f64>, xi: &[f64]) {
-        self.add_half_times(z.col_as_slice_mut(0), xi);
-        self.far.half_solve_transpose_in_place(z.as_mut());
-    }
-
     /// `z += Y xi`.
     fn add_half_times(&self, z: &mut [f64], xi: &[f64]) {
         for (k, &xk) in xi.iter().enumerate() {
@@ -193,8 +165,39 @@ struct SolvedLoad {
     history: SolutionHistory,
 }
 
-/// One configuration's parts for the block system: its `M` (lower triangle), `Sigma`, `P`
-/// and the preconditioner's Schur complement `S = Y^T Y + P`.
+/// One configuration's `M` (lower triangle), `Sigma` and `P`.
+struct Parts {
+    lower: Mat<f64>,
+    rigid: RigidMap,
+    near_body: DMatrix<f64>,
+}
+
+impl Parts {
+    /// Assembles the parts of `config`, `M` into `spare` when it has the size.
+    fn assemble(config: &Configuration, options: &SdOptions, spare: Option<Mat<f64>>) -> Self {
+        let truncation = options.model.truncation();
+        let n = config.len() * truncation.dof();
+        let mut lower = spare
+            .filter(|m| m.nrows() == n)
+            .unwrap_or_else(|| Mat::zeros(n, n));
+        assemble_lower_into(config.positions(), truncation, &mut lower);
+        let rigid = RigidMap::new(
+            config.positions(),
+            config.body_of(),
+            &config.body_centres(),
+            truncation.dof(),
+        );
+        let near_body = projected_near_field(&rigid, &free_space_near_field(config, options));
+        Self {
+            lower,
+            rigid,
+            near_body,
+        }
+    }
+}
+
+/// One configuration's block system: its [`Parts`] and the preconditioner's Schur
+/// complement `S = Y^T Y + P`.
 struct Nearby {
     lower: Mat<f64>,
     rigid: RigidMap,
@@ -202,13 +205,12 @@ struct Nearby {
     schur: Cholesky<f64, Dyn>,
 }
 
-/// The body mobility of one configuration of a sequence of nearby ones: at the reference
-/// itself by the reference's Cholesky factor of `R_body`, elsewhere by preconditioned
-/// GMRES (module doc).
+/// The body mobility of one configuration of a sequence of nearby ones, by GMRES
+/// preconditioned with a reference's factorisation (module doc).
 pub struct SequenceMobility {
     config: Configuration,
     reference: FactoredReference,
-    /// `None` when `config` is the reference's configuration.
+    /// `None` once the configuration is solved directly (module doc).
     nearby: Option<Nearby>,
     iterations: usize,
     factorisations: usize,
@@ -216,45 +218,54 @@ pub struct SequenceMobility {
 
 impl SequenceMobility {
     /// The mobility of `config` with `previous` as reference when it serves; factored
-    /// afresh otherwise. `Ok(None)` for a model or boundary that has no reusable
-    /// factorisation (the multipole rung, a periodic cell) and for a scene whose two
-    /// matrices (the reference's factor and its own) and the factor's single-precision copy
-    /// would pass [`MAX_DENSE_BYTES`].
+    /// afresh otherwise. `None` for a model or boundary that has no reusable
+    /// factorisation (the multipole rung, a periodic cell), for a scene whose two matrices
+    /// (the reference's factor and its own) would pass [`MAX_DENSE_BYTES`], and for one
+    /// whose matrices are not positive definite in single precision (the direct solve
+    /// then reports what is wrong).
     pub fn new(
         config: &Configuration,
         options: &SdOptions,
         previous: Option<FactoredReference>,
-    ) -> Result<Option<Self>, SdError> {
+    ) -> Option<Self> {
         if options.boundary != Boundary::Free || options.model.multipole_order().is_some() {
-            return Ok(None);
+            return None;
         }
-        // The reference's factor (and its single-precision copy) and the new
-        // configuration's matrix are held together.
+        // The reference's factor (single precision) and the new configuration's matrix,
+        // and at a refactorisation the old reference's, are held together.
         let peak = dense_peak_bytes(options.model, config.len(), config.n_bodies());
         let rounded = RoundedFactor::bytes_for(config.len() * options.model.truncation().dof());
         if 2 * peak + rounded > MAX_DENSE_BYTES {
-            return Ok(None);
+            return None;
         }
-        if let Some(mut reference) = previous.filter(|r| r.serves(config, options)) {
-            if let Some(nearby) = Nearby::new(config, options, &mut reference) {
-                return Ok(Some(Self {
-                    config: config.clone(),
-                    reference,
-                    nearby: Some(nearby),
-                    iterations: 0,
-                    factorisations: 0,
-                }));
+        let mut spare = None;
+        let mut assembled = None;
+        if let Some(mut reference) = previous {
+            spare = reference.spare.take();
+            if reference.serves(config, options) {
+                match Nearby::new(Parts::assemble(config, options, spare.take()), &reference) {
+                    Ok(nearby) => {
+                        return Some(Self {
+                            config: config.clone(),
+                            reference,
+                            nearby: Some(nearby),
+                            iterations: 0,
+                            factorisations: 0,
+                        })
+                    }
+                    Err(parts) => assembled = Some(*parts),
+                }
             }
         }
-        Ok(
-            FactoredReference::factor(config, options)?.map(|reference| Self {
-                config: config.clone(),
-                reference,
-                nearby: None,
-                iterations: 0,
-                factorisations: 1,
-            }),
-        )
+        let parts = assembled.unwrap_or_else(|| Parts::assemble(config, options, spare));
+        let (reference, nearby) = FactoredReference::factor(options, config.body_of(), parts)?;
+        Some(Self {
+            config: config.clone(),
+            reference,
+            nearby: Some(nearby),
+            iterations: 0,
+            factorisations: 1,
+        })
     }
 
     /// Body velocities `xi` (`[V, W]` per body about its centre) under the loads `load`
@@ -267,39 +278,59 @@ impl SequenceMobility {
                 got: load.len(),
             });
         }
-        if let Some(nearby) = &self.nearby {
-            match nearby.solve(&self.reference, load, self.config.positions()) {
-                Some((x, iterations)) => {
-                    self.iterations += iterations;
-                    self.reference.stale |= iterations > REFRESH_AFTER;
-                    self.reference.record(load, self.config.positions(), &x);
-                    return Ok(x[x.len() - load.len()..].to_vec());
-                }
-                None => {
-                    self.iterations += MAX_ITERATIONS;
-                    self.refactor()?;
-                }
+        if let Some(xi) = self.iterate(load) {
+            return Ok(xi);
+        }
+        if self.factorisations == 0 && self.refactor() {
+            if let Some(xi) = self.iterate(load) {
+                return Ok(xi);
             }
         }
-        let xi = self
-            .reference
-            .direct
-            .solve(&DVector::from_column_slice(load));
-        let x = self.reference.block_solution(xi.as_slice());
-        self.reference.record(load, self.config.positions(), &x);
-        Ok(xi.as_slice().to_vec())
+        // Not even the configuration's own factor served: the direct solve.
+        self.nearby = None;
+        self.reference.stale = true;
+        StokesianSystem::new(&self.config, &self.reference.options)?.body_velocities(load)
     }
 
-    /// Makes the configuration its own reference (keeping the solutions recorded).
-    fn refactor(&mut self) -> Result<(), SdError> {
-        let spare = self.nearby.take().map(|n| n.lower);
-        let solved = self.reference.solved.take();
-        self.reference = FactoredReference::factor(&self.config, &self.reference.options)?
-            .expect("a configuration that had a reference has a factorisation");
-        self.reference.spare = spare;
-        self.reference.solved = solved;
+    /// GMRES on the block system; `None` when it did not converge (its iterations counted).
+    fn iterate(&mut self, load: &[f64]) -> Option<Vec<f64>> {
+        let positions = self.config.positions();
+        let Some((x, iterations)) = self
+            .nearby
+            .as_ref()?
+            .solve(&self.reference, load, positions)
+        else {
+            self.iterations += MAX_ITERATIONS;
+            return None;
+        };
+        self.iterations += iterations;
+        self.reference.stale |= iterations > REFRESH_AFTER;
+        self.reference.record(load, positions, &x);
+        Some(x[x.len() - load.len()..].to_vec())
+    }
+
+    /// Makes the configuration its own reference (keeping the solutions recorded); false
+    /// when its factor or `S` is not positive definite in single precision.
+    fn refactor(&mut self) -> bool {
+        let Some(nearby) = self.nearby.take() else {
+            return false;
+        };
+        let parts = Parts {
+            lower: nearby.lower,
+            rigid: nearby.rigid,
+            near_body: nearby.near_body,
+        };
+        let options = self.reference.options;
+        let Some((mut reference, nearby)) =
+            FactoredReference::factor(&options, self.config.body_of(), parts)
+        else {
+            return false;
+        };
+        reference.solved = self.reference.solved.take();
+        self.reference = reference;
+        self.nearby = Some(nearby);
         self.factorisations += 1;
-        Ok(())
+        true
     }
 
     /// GMRES iterations of this configuration's solves so far.
@@ -315,41 +346,22 @@ impl SequenceMobility {
     /// The reference, for the next configuration.
     pub fn into_reference(self) -> FactoredReference {
         let mut reference = self.reference;
-        if let Some(nearby) = self.nearby {
-            reference.spare = Some(nearby.lower);
-        }
+        reference.spare = self.nearby.map(|nearby| nearby.lower);
         reference
     }
 }
 
 impl Nearby {
-    /// The parts of `config`; `None` when the preconditioner's Schur complement is not
-    /// positive definite (then the configuration is factored afresh).
-    fn new(
-        config: &Configuration,
-        options: &SdOptions,
-        reference: &mut FactoredReference,
-    ) -> Option<Self> {
-        let truncation = options.model.truncation();
-        let n = config.len() * truncation.dof();
-        let mut lower = reference
-            .spare
-            .take()
-            .filter(|m| m.nrows() == n)
-            .unwrap_or_else(|| Mat::zeros(n, n));
-        assemble_lower_into(config.positions(), truncation, &mut lower);
-        let rigid = RigidMap::new(
-            config.positions(),
-            config.body_of(),
-            &config.body_centres(),
-            truncation.dof(),
-        );
-        let near_body = projected_near_field(&rigid, &free_space_near_field(config, options));
-        let schur = (&reference.far_body + &near_body).cholesky()?;
-        Some(Self {
-            lower,
-            rigid,
-            near_body,
+    /// The block system of `parts` with `reference`'s preconditioner; the parts back when
+    /// the preconditioner's Schur complement is not positive definite.
+    fn new(parts: Parts, reference: &FactoredReference) -> Result<Self, Box<Parts>> {
+        let Some(schur) = (&reference.far_body + &parts.near_body).cholesky() else {
+            return Err(Box::new(parts));
+        };
+        Ok(Self {
+            lower: parts.lower,
+            rigid: parts.rigid,
+            near_body: parts.near_body,
             schur,
         })
     }
@@ -477,23 +489,28 @@ mod tests {
     #[test]
     fn a_nearby_configuration_gets_the_direct_answer_from_the_reference_factorisation() {
         // The answer is the direct solve's to the GMRES residual (1e-10 of the block
-        // system; the bodies' resistance has a condition number of order 1e2 here): 1e-8.
+        // system; the bodies' resistance has a condition number of order 1e2 here): 1e-8,
+        // at the reference's own configuration too, where its preconditioner differs from
+        // the system only by the rounding of `M` to single precision (1-3 iterations).
         for model in [Model::SdFts, Model::SdFtsInter, Model::RpyFts, Model::SdFt] {
             let options = SdOptions {
                 model,
                 ..SdOptions::default()
             };
             let start = bodies(0.0, 0.0);
-            let mut first = SequenceMobility::new(&start, &options, None)
-                .unwrap()
-                .unwrap();
+            let mut first = SequenceMobility::new(&start, &options, None).unwrap();
             assert_eq!(first.factorisations(), 1);
             let at_start = first.solve(&load()).unwrap();
-            assert!(relative_error(&at_start, &direct(&start, &options, &load())) < 1e-13);
+            let error = relative_error(&at_start, &direct(&start, &options, &load()));
+            assert!(error < 1e-8, "{model} at the reference: error {error:e}");
+            assert!(
+                (1..=3).contains(&first.iterations()),
+                "{model} at the reference: {} iterations",
+                first.iterations()
+            );
             let moved = bodies(0.02, 0.05);
-            let mut next = SequenceMobility::new(&moved, &options, Some(first.into_reference()))
-                .unwrap()
-                .unwrap();
+            let mut next =
+                SequenceMobility::new(&moved, &options, Some(first.into_reference())).unwrap();
             let xi = next.solve(&load()).unwrap();
             let error = relative_error(&xi, &direct(&moved, &options, &load()));
             assert!(error < 1e-8, "{model}: error {error:e}");
@@ -510,23 +527,19 @@ mod tests {
     fn a_repeated_load_starts_from_the_last_solution() {
         // The same load again at the same configuration starts at its converged answer, so
         // GMRES stops before its first iteration with the same velocities; at the next
-        // configuration the guess from the reference's direct solve saves iterations
+        // configuration the guess from the reference's own solve saves iterations
         // against a cold start.
         let options = SdOptions::default();
         let start = bodies(0.0, 0.0);
         let moved = bodies(0.02, 0.05);
         let reference = |solved: bool| {
-            let mut first = SequenceMobility::new(&start, &options, None)
-                .unwrap()
-                .unwrap();
+            let mut first = SequenceMobility::new(&start, &options, None).unwrap();
             if solved {
                 first.solve(&load()).unwrap();
             }
             first.into_reference()
         };
-        let mut cold = SequenceMobility::new(&moved, &options, Some(reference(false)))
-            .unwrap()
-            .unwrap();
+        let mut cold = SequenceMobility::new(&moved, &options, Some(reference(false))).unwrap();
         let xi = cold.solve(&load()).unwrap();
         let cold_iterations = cold.iterations();
         let again = cold.solve(&load()).unwrap();
@@ -536,9 +549,7 @@ mod tests {
             "no iteration for a solved load"
         );
         assert!(relative_error(&again, &xi) < 1e-9);
-        let mut warm = SequenceMobility::new(&moved, &options, Some(reference(true)))
-            .unwrap()
-            .unwrap();
+        let mut warm = SequenceMobility::new(&moved, &options, Some(reference(true))).unwrap();
         let warm_xi = warm.solve(&load()).unwrap();
         assert!(relative_error(&warm_xi, &direct(&moved, &options, &load())) < 1e-8);
         assert!(
@@ -558,9 +569,7 @@ mod tests {
         let options = SdOptions::default();
         let path = |k: usize| bodies(0.004 * k as f64, 0.01 * k as f64);
         let iterations = |extrapolate: bool| {
-            let mut sequence = SequenceMobility::new(&path(0), &options, None)
-                .unwrap()
-                .unwrap();
+            let mut sequence = SequenceMobility::new(&path(0), &options, None).unwrap();
             sequence.solve(&load()).unwrap();
             let mut total = 0;
             for k in 1..6 {
@@ -570,9 +579,7 @@ mod tests {
                         solved.history.keep_latest_only();
                     }
                 }
-                sequence = SequenceMobility::new(&path(k), &options, Some(reference))
-                    .unwrap()
-                    .unwrap();
+                sequence = SequenceMobility::new(&path(k), &options, Some(reference)).unwrap();
                 let xi = sequence.solve(&load()).unwrap();
                 let error = relative_error(&xi, &direct(&path(k), &options, &load()));
                 assert!(error < 1e-8, "step {k}: error {error:e}");
@@ -598,13 +605,9 @@ mod tests {
             model: Model::SdFts,
             ..SdOptions::default()
         };
-        let first = SequenceMobility::new(&bodies(0.0, 0.0), &options, None)
-            .unwrap()
-            .unwrap();
+        let first = SequenceMobility::new(&bodies(0.0, 0.0), &options, None).unwrap();
         let far = bodies(0.3, 0.5);
-        let mut next = SequenceMobility::new(&far, &options, Some(first.into_reference()))
-            .unwrap()
-            .unwrap();
+        let mut next = SequenceMobility::new(&far, &options, Some(first.into_reference())).unwrap();
         let xi = next.solve(&load()).unwrap();
         assert!(relative_error(&xi, &direct(&far, &options, &load())) < 1e-8);
         let refactored = next.factorisations() == 1;
@@ -617,11 +620,8 @@ mod tests {
         assert_eq!(stale, !refactored && next.iterations() > REFRESH_AFTER);
         // The same configuration again: a stale reference is factored afresh, a refactored
         // one (this configuration's own) serves without a factorisation.
-        let after = SequenceMobility::new(&far, &options, Some(next.into_reference()))
-            .unwrap()
-            .unwrap();
+        let after = SequenceMobility::new(&far, &options, Some(next.into_reference())).unwrap();
         assert_eq!(after.factorisations(), usize::from(stale));
-        assert_eq!(after.nearby.is_some(), !stale);
     }
 
     #[test]
@@ -634,24 +634,19 @@ mod tests {
         let reference = || {
             SequenceMobility::new(&start, &options, None)
                 .unwrap()
-                .unwrap()
                 .into_reference()
         };
         // Two of the bodies merged into one.
         let positions = start.positions().to_vec();
         let labels: Vec<i64> = (0..12).map(|i| if i < 8 { 0 } else { 1 }).collect();
         let merged = Configuration::new(positions, &labels).unwrap();
-        let m = SequenceMobility::new(&merged, &options, Some(reference()))
-            .unwrap()
-            .unwrap();
+        let m = SequenceMobility::new(&merged, &options, Some(reference())).unwrap();
         assert_eq!(m.factorisations(), 1);
         let other_model = SdOptions {
             model: Model::RpyFts,
             ..options
         };
-        let m = SequenceMobility::new(&start, &other_model, Some(reference()))
-            .unwrap()
-            .unwrap();
+        let m = SequenceMobility::new(&start, &other_model, Some(reference())).unwrap();
         assert_eq!(m.factorisations(), 1);
         // A scene whose two matrices would pass the dense memory limit (one alone would
         // not): 2 200 spheres of sd-fts, 4.7 GB a matrix against 8 GiB. Refused before any
@@ -661,16 +656,12 @@ mod tests {
             .collect();
         let large = Configuration::new(lattice, &[0; 2200]).unwrap();
         assert!(dense_peak_bytes(options.model, 2200, 1) <= MAX_DENSE_BYTES);
-        assert!(SequenceMobility::new(&large, &options, None)
-            .unwrap()
-            .is_none());
+        assert!(SequenceMobility::new(&large, &options, None).is_none());
         // The multipole rung has no reusable factorisation.
         let multipole = SdOptions {
             model: Model::MpL2,
             ..options
         };
-        assert!(SequenceMobility::new(&start, &multipole, None)
-            .unwrap()
-            .is_none());
+        assert!(SequenceMobility::new(&start, &multipole, None).is_none());
     }
 }

@@ -16,7 +16,6 @@ use super::near_field::{
     near_field_corrections, near_field_corrections_at, NearFieldOptions, PairCorrection,
     PairFarField,
 };
-use super::reused_factorisation::ReferenceParts;
 use crate::conjugate_gradients::{SpdRoute, SpdSolver};
 use crate::dense::{RefinedCholesky, RoundedLower};
 use crate::geometry::{Configuration, GeometryError};
@@ -148,21 +147,19 @@ impl FarFieldOperator {
 
     /// The far field's body friction `Sigma^T Z_far Sigma` (`Z_far` its sphere-level
     /// resistance: `M^-1`, or the multipole `C^T M^-1 C`, computed with the far field) for
-    /// the rigid map, with `Y = L^-1 Sigma` (`Sigma^T M^-1 Sigma = Y^T Y`, one triangular
-    /// solve) for the grand mobility.
-    fn body_friction(&self, rigid: &RigidMap) -> (Option<Mat<f64>>, DMatrix<f64>) {
-        let (half, friction) = match self {
+    /// the rigid map: for the factored grand mobility `Y^T Y` with `Y = L^-1 Sigma` (one
+    /// triangular solve).
+    fn body_friction(&self, rigid: &RigidMap) -> DMatrix<f64> {
+        let friction = match self {
             FarFieldOperator::Grand(far) => {
                 let mut y = rigid.dense();
                 far.half_solve_in_place(y.as_mut());
-                let friction = y.transpose() * &y;
-                (Some(y), friction)
+                y.transpose() * &y
             }
             FarFieldOperator::GrandSolver { body_friction, .. }
-            | FarFieldOperator::Multipole { body_friction, .. } => (None, body_friction.clone()),
+            | FarFieldOperator::Multipole { body_friction, .. } => body_friction.clone(),
         };
-        let dense = DMatrix::from_fn(friction.nrows(), friction.ncols(), |i, j| friction[(i, j)]);
-        (half, dense)
+        DMatrix::from_fn(friction.nrows(), friction.ncols(), |i, j| friction[(i, j)])
     }
 }
 
@@ -325,16 +322,6 @@ pub(crate) fn projected_near_field(rigid: &RigidMap, pairs: &[PairCorrection]) -
     r
 }
 
-/// The body resistance with the pieces of it a reused factorisation keeps.
-struct BodyResistanceParts {
-    /// `Y = L^-1 Sigma` (the grand mobility only).
-    half: Option<Mat<f64>>,
-    /// `Y^T Y = Sigma^T M^-1 Sigma`.
-    far_body: DMatrix<f64>,
-    /// `R_body = Y^T Y + Sigma^T Delta Sigma`, symmetrised.
-    resistance: DMatrix<f64>,
-}
-
 impl Parts {
     /// The multipole rung of order `order` in free space: Galerkin far field, pair
     /// corrections `R2B - Z_L` within the rung's cutoff.
@@ -463,8 +450,9 @@ impl StokesianSystem {
         Self::build(config, options, true)
     }
 
-    /// [`Self::new`] with the grand mobility always factored, to keep the factor
-    /// ([`Self::into_reference_parts`]).
+    /// [`Self::new`] with the grand mobility always factored in double precision, the
+    /// reference of the tests of the other routes.
+    #[cfg(test)]
     pub(crate) fn factored(config: &Configuration, options: &SdOptions) -> Result<Self, SdError> {
         Self::build(config, options, false)
     }
@@ -561,48 +549,14 @@ impl StokesianSystem {
     }
 
     /// The rigid-body resistance `Sigma^T R Sigma` (6B x 6B, per body `[V, W]` about the
-    /// body centre): `F_hydro = -R_body xi`. Symmetric positive definite.
+    /// body centre): `F_hydro = -R_body xi`. Symmetric positive definite. The far field's
+    /// body friction `Sigma^T Z_far Sigma` plus `Sigma^T Delta Sigma`, symmetrised.
     pub fn body_resistance(&self) -> DMatrix<f64> {
-        self.body_resistance_parts().resistance
-    }
-
-    /// The body resistance: the far field's body friction
-    /// ([`FarFieldOperator::body_friction`]) plus `Sigma^T Delta Sigma`, symmetrised.
-    fn body_resistance_parts(&self) -> BodyResistanceParts {
-        let (half, far_body) = self.far_field.body_friction(&self.rigid);
-        let r = &far_body + projected_near_field(&self.rigid, &self.near_field);
+        let r = self.far_field.body_friction(&self.rigid)
+            + projected_near_field(&self.rigid, &self.near_field);
         // Symmetrise the rounding of the pair blocks' projections.
         let rt = r.transpose();
-        BodyResistanceParts {
-            half,
-            far_body,
-            resistance: (r + rt) * 0.5,
-        }
-    }
-
-    /// The factored grand mobility, `Y` and the body resistance of a free-space `rpy`/`sd`
-    /// system, kept to precondition nearby configurations
-    /// ([`super::reused_factorisation::FactoredReference`]); `None`
-    /// for the multipole rung and in a periodic cell.
-    pub(crate) fn into_reference_parts(self) -> Option<ReferenceParts> {
-        if self.ewald.is_some() {
-            return None;
-        }
-        let BodyResistanceParts {
-            half,
-            far_body,
-            resistance,
-        } = self.body_resistance_parts();
-        match (self.far_field, half) {
-            (FarFieldOperator::Grand(far), Some(half)) => Some(ReferenceParts {
-                far,
-                body_of: self.rigid.body_of().to_vec(),
-                half,
-                far_body,
-                resistance,
-            }),
-            _ => None,
-        }
+        (r + rt) * 0.5
     }
 
     /// Resistance problem: hydrodynamic loads on every sphere for body velocities `xi`

@@ -414,11 +414,6 @@ impl SpdSolver {
         }
     }
 
-    /// Whether `M^-1` is applied by iterations rather than a factor.
-    pub fn is_iterative(&self) -> bool {
-        matches!(self, SpdSolver::Iterative { .. })
-    }
-
     /// `B^T M^-1 B`: with the factor as `Y^T Y`, `Y = L^-1 B`; refined or iteratively by the
     /// variational estimate `B^T X + X^T R` (module docs), symmetrised.
     pub fn friction(&self, b: MatRef<'_, f64>) -> Result<Mat<f64>, IterationFailure> {

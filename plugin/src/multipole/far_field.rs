@@ -82,9 +82,9 @@ impl MultipoleFarField {
         })
     }
 
-    /// Whether the system is solved by iterations rather than a factorisation.
-    pub fn is_iterative(&self) -> bool {
-        self.solver.is_iterative()
+    /// How the system is solved.
+    pub fn route(&self) -> SpdRoute {
+        self.solver.route()
     }
 
     /// `rhs^T Z rhs` (`Z = C^T M^-1 C`, `rhs` columns of sphere-level `[U, Omega]`):

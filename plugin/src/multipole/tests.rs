@@ -4,7 +4,9 @@ use super::basis::{self, rigid_coupling, size};
 use super::far_field::assemble_lower;
 use super::propagator::PairBlocks;
 use super::*;
-use crate::conjugate_gradients::{BlockPreconditionedCg, IterationFailure, MAX_ITERATIONS};
+use crate::conjugate_gradients::{
+    BlockPreconditionedCg, IterationFailure, SpdRoute, MAX_ITERATIONS,
+};
 use crate::mobility::pair_mobility_ft;
 use crate::stokesian::{pair_correction, PairFarField};
 use faer::Mat;
@@ -142,31 +144,40 @@ fn rigid_columns(positions: &[Vector3<f64>]) -> Mat<f64> {
 }
 
 #[test]
-fn conjugate_gradients_give_the_factored_friction() {
-    // 64 touching spheres at order 3 (2 880 unknowns, iterative): the body friction by the
+fn refinement_and_conjugate_gradients_give_the_factored_friction() {
+    // Touching spheres at order 3 against the Cholesky factor of the same matrix: 64
+    // spheres (2 880 unknowns) by conjugate gradients, the body friction by the
     // variational estimate (residual 1e-7, error its square) and the sphere-level solve
-    // (residual 1e-10) against the Cholesky factor of the same matrix. Tolerance 1e-9
-    // relative: 100x the estimates' expected 1e-11, far below any model error (1e-4).
-    let positions = crate::geometry::random_cluster(64, 7, 0.0, 0.0);
-    let order = 3;
-    let far = MultipoleFarField::new(&positions, order).expect("positive definite");
-    assert!(far.is_iterative(), "{} unknowns", 64 * size(order));
-    let factor = crate::dense::DenseCholesky::factor(assemble_lower(&positions, order))
-        .expect("positive definite");
-    let sigma = rigid_columns(&positions);
-    let mut half = far.lifted(sigma.as_ref());
-    factor.solve_lower_in_place(half.as_mut());
-    let direct = half.transpose() * &half;
-    let scale = (0..6).map(|i| direct[(i, i)]).fold(0.0, f64::max);
-    let iterative = far.friction(sigma.as_ref()).expect("converges");
-    let mut sphere_level = sigma.clone();
-    far.solve_in_place(sphere_level.as_mut());
-    let solved = sigma.transpose() * &sphere_level;
-    for i in 0..6 {
-        for j in 0..6 {
-            for (name, value) in [("friction", iterative[(i, j)]), ("solve", solved[(i, j)])] {
-                let error = (value - direct[(i, j)]).abs() / scale;
-                assert!(error < 1e-9, "{name} ({i}, {j}): {error:.1e}");
+    // (residual 1e-10): 1e-9 relative, 100x the estimates' expected 1e-11, far below any
+    // model error (1e-4); 32 spheres (1 440 unknowns) by the single-precision factor with
+    // refinement, the friction's residual 1e-7 or less and the solve at double precision's
+    // floor: 1e-12.
+    for (spheres, route, tolerance) in [(64, "iterative", 1e-9), (32, "refined", 1e-12)] {
+        let positions = crate::geometry::random_cluster(spheres, 7, 0.0, 0.0);
+        let order = 3;
+        let far = MultipoleFarField::new(&positions, order).expect("positive definite");
+        let expected = match route {
+            "iterative" => matches!(far.route(), SpdRoute::Iterative { .. }),
+            _ => far.route() == SpdRoute::Refined,
+        };
+        assert!(expected, "{spheres} spheres: {:?}", far.route());
+        let factor = crate::dense::DenseCholesky::factor(assemble_lower(&positions, order))
+            .expect("positive definite");
+        let sigma = rigid_columns(&positions);
+        let mut half = far.lifted(sigma.as_ref());
+        factor.solve_lower_in_place(half.as_mut());
+        let direct = half.transpose() * &half;
+        let scale = (0..6).map(|i| direct[(i, i)]).fold(0.0, f64::max);
+        let friction = far.friction(sigma.as_ref()).expect("converges");
+        let mut sphere_level = sigma.clone();
+        far.solve_in_place(sphere_level.as_mut());
+        let solved = sigma.transpose() * &sphere_level;
+        for i in 0..6 {
+            for j in 0..6 {
+                for (name, value) in [("friction", friction[(i, j)]), ("solve", solved[(i, j)])] {
+                    let error = (value - direct[(i, j)]).abs() / scale;
+                    assert!(error < tolerance, "{route} {name} ({i}, {j}): {error:.1e}");
+                }
             }
         }
     }

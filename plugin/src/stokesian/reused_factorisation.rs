@@ -286,9 +286,11 @@ impl SequenceMobility {
                 return Ok(xi);
             }
         }
-        // Not even the configuration's own factor served: the direct solve.
+        // Not even the configuration's own factor served: the direct solve (a factorisation
+        // in double precision).
         self.nearby = None;
         self.reference.stale = true;
+        self.factorisations += 1;
         StokesianSystem::new(&self.config, &self.reference.options)?.body_velocities(load)
     }
 
@@ -338,7 +340,8 @@ impl SequenceMobility {
         self.iterations
     }
 
-    /// Far-field factorisations this configuration needed (0 when the reference served).
+    /// Far-field factorisations this configuration needed (0 when the reference served; a
+    /// direct solve counts one).
     pub fn factorisations(&self) -> usize {
         self.factorisations
     }

@@ -170,7 +170,9 @@ impl FarFieldOperator {
 /// columns (per body), and the iterations stay at 24-26 from 64 to 512 spheres. Measured on
 /// one tree body (docs/performance.md): even at 2 112 unknowns (`sd-fts`, N = 192) and
 /// 3 072 (`rpy-ft`, N = 512), ahead by 1.1-1.3x at 2 816 (`sd-fts`, N = 256), 1.4x at 4 224
-/// and 1.6x at 5 632.
+/// and 1.6x at 5 632, against the double-precision factor. Against the refined
+/// single-precision factor ([`GRAND_REFINED_FROM`]) the iterations are even at 2 816 and
+/// ahead by 1.2x at 4 224 and 1.45x at 5 632, so the threshold stays.
 pub const GRAND_ITERATIVE_FROM: usize = 2800;
 
 /// From this many far-field unknowns per body (and below [`GRAND_ITERATIVE_FROM`]) the

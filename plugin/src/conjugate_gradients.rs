@@ -530,6 +530,31 @@ mod tests {
         m
     }
 
+    /// A matrix beyond single precision's reach (a Gaussian kernel plus 2e-6 on the
+    /// diagonal, condition number about 4e7: the rounded factorisation succeeds on this
+    /// machine, the refinement stalls) gets, by the refined route, exactly the answers of the
+    /// double-precision factor it falls back on.
+    #[test]
+    fn a_stalled_refinement_gives_the_double_precision_answers() {
+        let n = 120;
+        let a = Mat::<f64>::from_fn(n, n, |i, j| {
+            let d = i.abs_diff(j) as f64 / n as f64;
+            (-8.0 * d * d).exp() + if i == j { 2e-6 } else { 0.0 }
+        });
+        let b = Mat::<f64>::from_fn(n, 2, |i, c| ((i * (c + 3) % 11) as f64 - 5.0) * 0.3);
+        let factored = SpdSolver::new(a.clone(), SpdRoute::Factored).expect("positive definite");
+        let refined = SpdSolver::new(a, SpdRoute::Refined).expect("positive definite");
+        let (exact, answer) = (
+            factored.friction(b.as_ref()).expect("factored"),
+            refined.friction(b.as_ref()).expect("falls back"),
+        );
+        assert_eq!(exact, answer);
+        let (mut exact, mut answer) = (b.clone(), b);
+        factored.solve_in_place(exact.as_mut());
+        refined.solve_in_place(answer.as_mut());
+        assert_eq!(exact, answer);
+    }
+
     /// The iterations on the rounded triangle return an iterate whose residual against
     /// the double-precision matrix is the one they report and within the tolerance: the
     /// refinement, not the rounded matrix, decides when to stop.

@@ -160,7 +160,8 @@ mod tests {
     use crate::dense::DenseCholesky;
 
     /// A symmetric positive definite matrix of order `n` with condition number about
-    /// `1 + 4 / shift`: a smooth kernel plus `shift` on the diagonal.
+    /// `0.6 n / shift`: a Gaussian kernel (positive semi-definite, largest eigenvalue about
+    /// `0.6 n`, the others decaying fast) plus `shift` on the diagonal.
     fn kernel_matrix(n: usize, shift: f64) -> Mat<f64> {
         Mat::from_fn(n, n, |i, j| {
             let d = i.abs_diff(j) as f64 / n as f64;

@@ -20,7 +20,9 @@
 //!   vector with that matrix's Cholesky factor in double precision, and with the factor of
 //!   the matrix rounded to single precision, computed in single (`dense::RoundedFactor`);
 //! - `cholesky-faer`: faer's factorisation alone of that matrix (order `n = 11 N`), with its
-//!   rate in GFLOP/s (`n^3 / 3` flops);
+//!   rate in GFLOP/s (`n^3 / 3` flops); `cholesky-single` the same of the matrix rounded
+//!   to single precision (`dense::RoundedFactor::factor`, the rounding timed too), the
+//!   factorisation of the refined route;
 //! - `dgemm-faer`: faer's `n x n` matrix product at the same `n` (`2 n^3` flops), this
 //!   machine's dense rate: the figure of merit of the factorisation is its share of it.
 //!
@@ -57,8 +59,8 @@ fn child(case: &str, n: usize, repeats: usize) {
     let order = 11 * n;
     let cube = (order as f64).powi(3);
     match case {
-        "cholesky-faer" => {
-            let seconds = cholesky_seconds(&positions, repeats);
+        "cholesky-faer" | "cholesky-single" => {
+            let seconds = cholesky_seconds(case == "cholesky-single", &positions, repeats);
             println!(
                 "{seconds} {} {}",
                 peak_memory_mib(),
@@ -99,11 +101,15 @@ fn child(case: &str, n: usize, repeats: usize) {
 }
 
 /// faer's Cholesky factorisation of the F/T/S grand mobility of `positions` (its lower
-/// triangle), best of `repeats`.
-fn cholesky_seconds(positions: &[Vector3<f64>], repeats: usize) -> f64 {
+/// triangle), in double precision or with `single` of its rounding to single precision,
+/// best of `repeats`.
+fn cholesky_seconds(single: bool, positions: &[Vector3<f64>], repeats: usize) -> f64 {
     let lower = grand_mobility_lower(positions, Truncation::Fts);
-    // The copy of the matrix is timed too: 8 n^2 bytes, under 2 % of the flops' time.
-    best_of(repeats, || DenseCholesky::factor(lower.clone()).is_ok())
+    match single {
+        true => best_of(repeats, || RoundedFactor::factor(&lower).is_some()),
+        // The copy of the matrix is timed too: 8 n^2 bytes, under 2 % of the flops' time.
+        false => best_of(repeats, || DenseCholesky::factor(lower.clone()).is_ok()),
+    }
 }
 
 /// faer's product of two `order x order` matrices, best of `repeats`.
@@ -284,6 +290,7 @@ fn main() {
         "solves-double",
         "solves-single",
         "cholesky-faer",
+        "cholesky-single",
         "dgemm-faer",
     ] {
         cases.push(baseline.into());

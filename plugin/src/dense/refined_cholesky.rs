@@ -92,9 +92,10 @@ impl RefinedCholesky {
         let mut x = Mat::<f64>::zeros(n, columns);
         let mut residual = b.to_owned();
         let mut product = Mat::<f64>::zeros(n, columns);
+        let mut correction = Mat::<f64>::zeros(n, columns);
         let mut excess = f64::INFINITY;
         for steps in 1..=MAX_STEPS {
-            let mut correction = residual.clone();
+            correction.copy_from(&residual);
             self.rounded.solve_columns_in_place(correction.as_mut());
             x += &correction;
             symmetric_lower_times_columns(&self.lower, x.as_ref(), product.as_mut());

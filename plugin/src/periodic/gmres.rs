@@ -271,6 +271,14 @@ mod tests {
         }
     }
 
+    /// A solution and its right-hand side `b = A x`.
+    fn solved_problem() -> ([f64; 5], [f64; 5]) {
+        let solution = [0.3, 0.7, -1.1, 2.0, 0.2];
+        let mut b = [0.0; 5];
+        apply_a(&solution, &mut b);
+        (solution, b)
+    }
+
     /// The Jacobi (diagonal) preconditioner of `A`.
     fn jacobi(v: &[f64], out: &mut [f64]) {
         for (k, (o, vk)) in out.iter_mut().zip(v).enumerate() {
@@ -280,9 +288,7 @@ mod tests {
 
     #[test]
     fn restarts_and_right_preconditioning_reach_the_same_solution() {
-        let solution = [0.3, 0.7, -1.1, 2.0, 0.2];
-        let mut b = [0.0; 5];
-        apply_a(&solution, &mut b);
+        let (solution, b) = solved_problem();
         let options = GmresOptions {
             tolerance: 1e-10,
             restart: 2,
@@ -306,9 +312,7 @@ mod tests {
         // The Jacobi preconditioner applied in single precision is not linear (rounding);
         // flexible GMRES keeps the vectors it returned, so the solution still reaches 1e-13
         // in one cycle (no restart) and within one iteration of the exact Jacobi's count.
-        let solution = [0.3, 0.7, -1.1, 2.0, 0.2];
-        let mut b = [0.0; 5];
-        apply_a(&solution, &mut b);
+        let (solution, b) = solved_problem();
         let rounded = |v: &[f64], out: &mut [f64]| {
             jacobi(v, out);
             out.iter_mut().for_each(|o| *o = f64::from(*o as f32));

@@ -117,7 +117,12 @@ pub fn cross_left(e: &Vector3<f64>) -> Matrix3<f64> {
 /// Wave-space weights `(w_UF, w_UO, w_OT)` of one wave vector with `|k|^2 = k2`, including
 /// the `1/V`: the sums are `w_UF (I - k^k^) cos`, `-w_UO [k]x sin`, `w_OT (I - k^k^) cos`.
 pub fn wave_weights(k2: f64, xi: f64, volume: f64) -> [f64; 3] {
-    let screen = (-k2 / (4.0 * xi * xi)).exp();
+    screened_wave_weights(k2, xi, volume, (-k2 / (4.0 * xi * xi)).exp())
+}
+
+/// [`wave_weights`] times `scale`, given `screen = scale exp(-k^2 / (4 xi^2))`: on a grid
+/// the screen is a product of one factor per axis, tabulated once.
+pub fn screened_wave_weights(k2: f64, xi: f64, volume: f64, screen: f64) -> [f64; 3] {
     let hasimoto = (1.0 + k2 / (4.0 * xi * xi)) * screen / k2;
     [
         C * 8.0 * PI * (1.0 - k2 / 3.0) * hasimoto / volume,

@@ -82,7 +82,7 @@ impl PeriodicOperator {
         Ok(Self {
             positions: positions.to_vec(),
             real,
-            wave: SpectralEwald::new(cell, ewald.xi, grid),
+            wave: SpectralEwald::new(cell, ewald.xi, grid, positions),
             info,
         })
     }
@@ -104,7 +104,7 @@ impl PeriodicOperator {
 
     /// `out = M f` (grand vectors `[F, T]` -> `[U, Omega]`, 6 per sphere).
     pub fn apply(&self, f: &[f64], out: &mut [f64]) {
-        self.wave.apply(&self.positions, f, out);
+        self.wave.apply(f, out);
         self.real.apply_add(f, out);
     }
 }

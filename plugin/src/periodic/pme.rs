@@ -30,10 +30,11 @@ use nalgebra::Vector3;
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 use std::f64::consts::PI;
+use std::sync::Mutex;
 
 use super::cell::PeriodicCell;
 use super::fft3::Fft3;
-use super::kernels::wave_weights;
+use super::kernels::screened_wave_weights;
 use super::parameters::EwaldParameters;
 use super::PeriodicError;
 use crate::quadrature::gauss_legendre;
@@ -150,14 +151,32 @@ fn fft_friendly(n: usize) -> usize {
         .expect("a 5-smooth number exists above any n")
 }
 
-/// The wave-space operator for one cell and parameter set.
+/// The wave-space operator for one cell, parameter set and configuration: the spheres'
+/// windows are evaluated once, the grids are allocated once and reused by every product.
 pub struct SpectralEwald {
     cell: PeriodicCell,
     xi: f64,
     params: GridParameters,
     fft: Fft3,
-    /// Per axis and grid index, `1 / phi^(k)^2` at that index's wave number.
-    deconvolution: [Vec<f64>; 3],
+    /// Per axis and grid index (`None` at an even grid's unpaired Nyquist index).
+    axes: [Vec<Option<WaveAxis>>; 3],
+    /// The spheres' windows, in spreading order ([`Self::new`]).
+    windows: Vec<[Stencil; 3]>,
+    /// The sphere of each window.
+    order: Vec<usize>,
+    /// Grids and spectra of finished products, taken by the next (one set per product
+    /// running at the same time).
+    buffers: Mutex<Vec<Buffers>>,
+}
+
+/// One axis' share of a grid point's wave weights.
+#[derive(Clone, Copy)]
+struct WaveAxis {
+    /// The wave number `k_a = 2 pi f / L_a`.
+    wave_number: f64,
+    /// `exp(-k_a^2 / (4 xi^2)) / phi^(k_a)^2`: the Ewald screen factors over the axes, as
+    /// does the deconvolution.
+    screened_deconvolution: f64,
 }
 
 /// Grid indices and 1-D window values of one sphere along one axis.
@@ -167,33 +186,75 @@ struct Stencil {
     weights: Vec<f64>,
 }
 
+/// The six real grids of one product and their spectra.
+struct Buffers {
+    grids: Vec<Vec<f64>>,
+    spectra: Vec<Vec<Complex<f64>>>,
+}
+
 impl SpectralEwald {
-    /// Plans the FFTs and tabulates the deconvolution.
-    pub fn new(cell: PeriodicCell, xi: f64, params: GridParameters) -> Self {
-        let deconvolution = std::array::from_fn(|axis| {
+    /// Plans the FFTs, tabulates the deconvolution and evaluates the windows of the spheres
+    /// at `positions`.
+    ///
+    /// Spheres are spread and gathered in the order of their window's first grid point, so
+    /// that successive windows overlap in memory (on a 120^3 grid this is what keeps
+    /// spreading and gathering in cache).
+    pub fn new(
+        cell: PeriodicCell,
+        xi: f64,
+        params: GridParameters,
+        positions: &[Vector3<f64>],
+    ) -> Self {
+        let axes = std::array::from_fn(|axis| {
             let m = params.grid[axis];
             let side = cell.sides()[axis];
-            let wave_numbers: Vec<f64> = (0..m)
-                .map(|i| 2.0 * PI * frequency(i, m).unwrap_or(0.0) / side)
+            let frequencies: Vec<Option<f64>> = (0..m).map(|i| frequency(i, m)).collect();
+            let wave_numbers: Vec<f64> = frequencies
+                .iter()
+                .map(|f| 2.0 * PI * f.unwrap_or(0.0) / side)
                 .collect();
             let half_width = 0.5 * params.support as f64 * side / m as f64;
-            window_transform(
+            let transform = window_transform(
                 window_beta(params.support),
                 params.support,
                 half_width,
                 &wave_numbers,
-            )
-            .into_iter()
-            .map(|t| 1.0 / (t * t))
-            .collect()
+            );
+            frequencies
+                .iter()
+                .zip(wave_numbers.iter().zip(transform))
+                .map(|(f, (&k, t))| {
+                    f.map(|_| WaveAxis {
+                        wave_number: k,
+                        screened_deconvolution: (-k * k / (4.0 * xi * xi)).exp() / (t * t),
+                    })
+                })
+                .collect()
         });
-        Self {
+        let mut wave = Self {
             cell,
             xi,
             params,
             fft: Fft3::new(params.grid),
-            deconvolution,
-        }
+            axes,
+            windows: Vec::new(),
+            order: Vec::new(),
+            buffers: Mutex::new(Vec::new()),
+        };
+        let [_, m1, m2] = params.grid;
+        let windows: Vec<[Stencil; 3]> = positions.iter().map(|x| wave.stencils(x)).collect();
+        let mut order: Vec<usize> = (0..positions.len()).collect();
+        order.sort_by_key(|&j| {
+            let s = &windows[j];
+            (s[0].indices[0] * m1 + s[1].indices[0]) * m2 + s[2].indices[0]
+        });
+        let mut windows: Vec<Option<[Stencil; 3]>> = windows.into_iter().map(Some).collect();
+        wave.windows = order
+            .iter()
+            .map(|&j| windows[j].take().expect("each sphere once"))
+            .collect();
+        wave.order = order;
+        wave
     }
 
     /// The grid parameters.
@@ -245,55 +306,40 @@ impl SpectralEwald {
         }
     }
 
-    /// `out = M_wave f` for grand vectors of 6 entries per sphere at `positions`.
-    ///
-    /// Spheres are visited in the order of their window's first grid point, so that
-    /// successive windows overlap in memory (on a 120^3 grid this is what keeps spreading
-    /// and gathering in cache).
-    pub fn apply(&self, positions: &[Vector3<f64>], f: &[f64], out: &mut [f64]) {
-        let [m0, m1, m2] = self.params.grid;
-        let cells = m0 * m1 * m2;
-        let stencils: Vec<[Stencil; 3]> = positions.iter().map(|x| self.stencils(x)).collect();
-        let mut order: Vec<usize> = (0..positions.len()).collect();
-        order.sort_by_key(|&j| {
-            let s = &stencils[j];
-            (s[0].indices[0] * m1 + s[1].indices[0]) * m2 + s[2].indices[0]
-        });
+    /// `out = M_wave f` for grand vectors of 6 entries per sphere (the configuration of
+    /// [`Self::new`]).
+    pub fn apply(&self, f: &[f64], out: &mut [f64]) {
+        let mut buffers = self.take_buffers();
+        let Buffers { grids, spectra } = &mut buffers;
         // Spread: one grid per component, in parallel over components.
-        let mut grids: Vec<Vec<f64>> = (0..FT_DOF)
-            .into_par_iter()
-            .map(|comp| {
-                let mut grid = vec![0.0; cells];
-                for &j in &order {
-                    let q = f[j * FT_DOF + comp];
-                    self.for_window_runs(&stencils[j], |at, weights, wab| {
-                        let run = &mut grid[at..at + weights.len()];
-                        for (g, wc) in run.iter_mut().zip(weights) {
-                            *g += wab * wc * q;
-                        }
-                    });
-                }
-                grid
-            })
-            .collect();
-        let mut spectra: Vec<Vec<Complex<f64>>> = grids
-            .iter_mut()
-            .map(|g| {
-                let mut s = vec![Complex::new(0.0, 0.0); self.fft.complex_len()];
-                self.fft.forward(g, &mut s);
-                s
-            })
-            .collect();
-        self.multiply(&mut spectra);
-        for (g, s) in grids.iter_mut().zip(spectra.iter_mut()) {
-            self.fft.inverse(s, g);
-        }
+        grids.par_iter_mut().enumerate().for_each(|(comp, grid)| {
+            grid.fill(0.0);
+            for (&j, window) in self.order.iter().zip(&self.windows) {
+                let q = f[j * FT_DOF + comp];
+                self.for_window_runs(window, |at, weights, wab| {
+                    let run = &mut grid[at..at + weights.len()];
+                    for (g, wc) in run.iter_mut().zip(weights) {
+                        *g += wab * wc * q;
+                    }
+                });
+            }
+        });
+        grids
+            .par_iter_mut()
+            .zip(spectra.par_iter_mut())
+            .for_each(|(g, s)| self.fft.forward(g, s));
+        self.multiply(spectra);
+        grids
+            .par_iter_mut()
+            .zip(spectra.par_iter_mut())
+            .for_each(|(g, s)| self.fft.inverse(s, g));
         // Gather, in window order, then put back in sphere order.
-        let gathered: Vec<[f64; FT_DOF]> = order
+        let gathered: Vec<[f64; FT_DOF]> = self
+            .windows
             .par_iter()
-            .map(|&j| {
+            .map(|window| {
                 let mut acc = [0.0; FT_DOF];
-                self.for_window_runs(&stencils[j], |at, weights, wab| {
+                self.for_window_runs(window, |at, weights, wab| {
                     let runs: [&[f64]; FT_DOF] =
                         std::array::from_fn(|comp| &grids[comp][at..at + weights.len()]);
                     for (c, wc) in weights.iter().enumerate() {
@@ -306,51 +352,66 @@ impl SpectralEwald {
                 acc
             })
             .collect();
-        for (&j, acc) in order.iter().zip(&gathered) {
+        for (&j, acc) in self.order.iter().zip(&gathered) {
             out[j * FT_DOF..(j + 1) * FT_DOF].copy_from_slice(acc);
         }
+        if let Ok(mut pool) = self.buffers.lock() {
+            pool.push(buffers);
+        }
+    }
+
+    /// The buffers of a finished product, or new ones when every set is in use.
+    fn take_buffers(&self) -> Buffers {
+        let reused = self.buffers.lock().ok().and_then(|mut pool| pool.pop());
+        reused.unwrap_or_else(|| {
+            let [m0, m1, m2] = self.params.grid;
+            Buffers {
+                grids: vec![vec![0.0; m0 * m1 * m2]; FT_DOF],
+                spectra: vec![vec![Complex::new(0.0, 0.0); self.fft.complex_len()]; FT_DOF],
+            }
+        })
     }
 
     /// Applies the deconvolved wave-space weights to the six spectra in place (kernels
     /// module: `U = w_UF (I - k^k^) S_F + w_UO i k x S_T`,
-    /// `Omega = w_UO i k x S_F + w_OT (I - k^k^) S_T`).
+    /// `Omega = w_UO i k x S_F + w_OT (I - k^k^) S_T`), in parallel over planes of the
+    /// first axis.
     fn multiply(&self, spectra: &mut [Vec<Complex<f64>>]) {
         let [m0, m1, m2] = self.params.grid;
         let h2 = self.fft.half();
-        let sides = self.cell.sides();
         let volume = self.cell.volume();
         let cell_volume = volume / (m0 * m1 * m2) as f64;
         let scale = cell_volume * cell_volume;
-        let [d0, d1, d2] = &self.deconvolution;
-        let two_pi = 2.0 * PI;
-        for i in 0..m0 {
-            for j in 0..m1 {
-                for k in 0..h2 {
-                    let idx = (i * m1 + j) * h2 + k;
-                    let (Some(fi), Some(fj), Some(fk)) =
-                        (frequency(i, m0), frequency(j, m1), frequency(k, m2))
-                    else {
-                        spectra
+        let mut planes: Vec<_> = spectra.iter_mut().map(|s| s.chunks_mut(m1 * h2)).collect();
+        let planes: Vec<[&mut [Complex<f64>]; FT_DOF]> = (0..m0)
+            .map(|_| std::array::from_fn(|c| planes[c].next().expect("m0 planes")))
+            .collect();
+        let [a0, a1, a2] = &self.axes;
+        planes.into_par_iter().zip(a0).for_each(|(mut plane, a)| {
+            for (j, b) in a1.iter().enumerate() {
+                for (k, c) in a2[..h2].iter().enumerate() {
+                    let idx = j * h2 + k;
+                    let (Some(a), Some(b), Some(c)) = (a, b, c) else {
+                        plane
                             .iter_mut()
                             .for_each(|s| s[idx] = Complex::new(0.0, 0.0));
                         continue;
                     };
-                    let kv = [
-                        two_pi * fi / sides[0],
-                        two_pi * fj / sides[1],
-                        two_pi * fk / sides[2],
-                    ];
+                    let kv = [a.wave_number, b.wave_number, c.wave_number];
                     let k2 = kv.iter().map(|v| v * v).sum::<f64>();
                     if k2 == 0.0 {
-                        spectra
+                        plane
                             .iter_mut()
                             .for_each(|s| s[idx] = Complex::new(0.0, 0.0));
                         continue;
                     }
-                    let factor = scale * d0[i] * d1[j] * d2[k];
-                    let [w_uf, w_uo, w_ot] = wave_weights(k2, self.xi, volume).map(|w| w * factor);
-                    let sf: [Complex<f64>; 3] = std::array::from_fn(|c| spectra[c][idx]);
-                    let st: [Complex<f64>; 3] = std::array::from_fn(|c| spectra[3 + c][idx]);
+                    let screened = scale
+                        * a.screened_deconvolution
+                        * b.screened_deconvolution
+                        * c.screened_deconvolution;
+                    let [w_uf, w_uo, w_ot] = screened_wave_weights(k2, self.xi, volume, screened);
+                    let sf: [Complex<f64>; 3] = std::array::from_fn(|c| plane[c][idx]);
+                    let st: [Complex<f64>; 3] = std::array::from_fn(|c| plane[3 + c][idx]);
                     let project = |v: &[Complex<f64>; 3]| -> [Complex<f64>; 3] {
                         let dot = (v[0] * kv[0] + v[1] * kv[1] + v[2] * kv[2]) / k2;
                         std::array::from_fn(|c| v[c] - dot * kv[c])
@@ -366,12 +427,12 @@ impl SpectralEwald {
                     };
                     let (pf, pt, cf, ct) = (project(&sf), project(&st), curl(&sf), curl(&st));
                     for c in 0..3 {
-                        spectra[c][idx] = pf[c] * w_uf + ct[c] * w_uo;
-                        spectra[3 + c][idx] = cf[c] * w_uo + pt[c] * w_ot;
+                        plane[c][idx] = pf[c] * w_uf + ct[c] * w_uo;
+                        plane[3 + c][idx] = cf[c] * w_uo + pt[c] * w_ot;
                     }
                 }
             }
-        }
+        });
     }
 }
 

@@ -27,6 +27,27 @@ fn entry_error(cell: PeriodicCell, x: &[Vector3<f64>], options: &PmeOptions, see
 }
 
 #[test]
+fn a_product_after_others_is_the_first_product_bit_for_bit() {
+    // The grids are reused between products: nothing of one load may leak into the next,
+    // and two products running at once each get their own grids.
+    let cell = PeriodicCell::cubic(16.0).unwrap();
+    let x = random_suspension(40, &cell, 0.5, 5).unwrap();
+    let op = PeriodicOperator::new(cell, &x, &PmeOptions::default()).unwrap();
+    let (f, g) = (random_loads(x.len(), 8), random_loads(x.len(), 9));
+    let product = |load: &[f64]| {
+        let mut y = vec![0.0; load.len()];
+        op.apply(load, &mut y);
+        y
+    };
+    let first = product(&f);
+    let other = product(&g);
+    assert_ne!(first, other);
+    assert_eq!(product(&f), first);
+    let (a, b) = rayon::join(|| product(&f), || product(&g));
+    assert_eq!((a, b), (first, other));
+}
+
+#[test]
 fn pme_equals_the_dense_ewald_sum_to_the_tolerance() {
     // Random suspensions (phi about 0.05 and 0.15) in a cube and a box; the PME error per
     // entry (Ewald truncation + window + aliasing) must stay below the tolerance asked.
@@ -82,7 +103,7 @@ fn the_window_error_per_entry_is_a_fraction_of_the_tolerance() {
             let mut f = vec![0.0; 6 * x.len()];
             f[load] = 1.0;
             let mut out = vec![0.0; f.len()];
-            pme::SpectralEwald::new(cell, info.ewald.xi, params).apply(&x, &f, &mut out);
+            pme::SpectralEwald::new(cell, info.ewald.xi, params, &x).apply(&f, &mut out);
             out
         };
         let error = [0, 1, 2, 3, 4, 5, 600, 1201, 3003, 5999]

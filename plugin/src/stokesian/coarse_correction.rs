@@ -69,7 +69,6 @@ pub const COARSE_TOLERANCE: f64 = 1e-2;
 
 /// The long-wave part `M_wave(xi_c)` of the periodic F/T mobility on a coarse grid.
 pub(crate) struct CoarseMobility {
-    positions: Vec<Vector3<f64>>,
     wave: SpectralEwald,
 }
 
@@ -84,15 +83,14 @@ impl CoarseMobility {
         )?;
         let grid = choose_grid(&cell, &ewald, COARSE_TOLERANCE, None)?;
         Ok(Self {
-            positions: positions.to_vec(),
-            wave: SpectralEwald::new(cell, ewald.xi, grid),
+            wave: SpectralEwald::new(cell, ewald.xi, grid, positions),
         })
     }
 
     /// `M_wave f` (6 per sphere).
     pub fn apply(&self, f: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; f.len()];
-        self.wave.apply(&self.positions, f, &mut out);
+        self.wave.apply(f, &mut out);
         out
     }
 }
@@ -136,7 +134,7 @@ impl TwoLevel {
         for (z, m) in z2.iter_mut().zip(&fitted) {
             *z += m;
         }
-        let lubrication = problem.near_field.apply(&problem.rigid.apply(&fitted));
+        let lubrication = problem.near_field.apply(&fitted);
         for (z, l) in z1.iter_mut().zip(&lubrication) {
             *z += l;
         }

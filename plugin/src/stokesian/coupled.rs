@@ -18,7 +18,8 @@
 //! This is the `(I + M Delta) u = M f` form of ASD (Sierou & Brady 2001) with the rigid
 //! constraint as a saddle point (as in the rigid multiblob method, Usabiaga et al. 2016).
 //! A product costs one product with `M` ([`PeriodicOperator::apply`], PME) on
-//! `f - Delta u`, one with the sparse `Delta` and two with `Sigma`.
+//! `f - Delta u`, one with the sparse `Delta Sigma` ([`NearField::apply`]) and two with
+//! `Sigma` (`u` and `Sigma^T f`).
 //!
 //! Why not `[[M, -Sigma], [Sigma^T, Sigma^T Delta Sigma]]` in the far-field forces
 //! `lambda = M^-1 Sigma xi`, which is the same problem: that system has to invert `M`
@@ -32,50 +33,90 @@ use super::near_field::PairCorrection;
 use crate::periodic::PeriodicOperator;
 use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
+use nalgebra::{Matrix6, Vector6};
 use rayon::prelude::*;
 
-/// The sparse near-field corrections `Delta` with, for every sphere, the pairs it belongs
-/// to, so that `Delta u` runs in parallel over spheres.
+/// The sparse near-field corrections `Delta`, kept as pairs and applied to rigid motions
+/// as `Delta Sigma`: for every sphere `s` and every body `b` it has a lubricated partner
+/// in, the `6 x 6` block `K_sb = sum over its pairs (s, t), t in b, of Delta_st Sigma_t`
+/// ([`RigidMap::sphere_block`]), so that `Delta Sigma xi` costs one block per such
+/// (sphere, body) instead of four per pair: a sphere of a 20-sphere aggregate has about 19
+/// partners in 12 `a` but one or two bodies.
 pub(crate) struct NearField {
-    pairs: Vec<PairCorrection>,
-    /// `(pair, slot)` for every sphere: slot 0 is the pair's `i`, 1 its `j`.
-    memberships: Vec<Vec<(usize, usize)>>,
+    /// Pairs lubricated (images included).
+    pairs: usize,
+    /// `(body, K_sb)` for every sphere `s`.
+    rigid_blocks: Vec<Vec<(usize, Matrix6<f64>)>>,
 }
 
 impl NearField {
-    /// The corrections of `n_spheres` spheres (F/T blocks, `12 x 12`).
-    pub fn new(pairs: Vec<PairCorrection>, n_spheres: usize) -> Self {
-        let mut memberships = vec![Vec::new(); n_spheres];
+    /// The corrections (F/T blocks, `12 x 12`) of the spheres of `rigid`, folded into the
+    /// blocks `K_sb` (the pairs themselves are not kept).
+    pub fn new(pairs: Vec<PairCorrection>, rigid: &RigidMap) -> Self {
+        let spheres = rigid.arms().len();
+        let mut memberships = vec![Vec::new(); spheres];
         for (index, pair) in pairs.iter().enumerate() {
             memberships[pair.i].push((index, 0));
             memberships[pair.j].push((index, 1));
         }
-        Self { pairs, memberships }
-    }
-
-    /// The pair corrections.
-    pub fn pairs(&self) -> &[PairCorrection] {
-        &self.pairs
-    }
-
-    /// `Delta u` for sphere velocities `u` (6 per sphere). A sphere paired with its own
-    /// image gets both rows of the pair (both slots move with it).
-    pub fn apply(&self, u: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; u.len()];
-        out.par_chunks_mut(FT_DOF)
-            .zip(self.memberships.par_iter())
-            .for_each(|(row, memberships)| {
+        let body_of = rigid.body_of();
+        let rigid_blocks = memberships
+            .par_iter()
+            .map(|memberships| {
+                let mut blocks: Vec<(usize, Matrix6<f64>)> = Vec::new();
                 for &(index, slot) in memberships {
-                    let pair = &self.pairs[index];
-                    for (column_slot, sphere) in [pair.i, pair.j].into_iter().enumerate() {
-                        let v = &u[FT_DOF * sphere..FT_DOF * sphere + FT_DOF];
-                        for (p, out) in row.iter_mut().enumerate() {
-                            for (q, vq) in v.iter().enumerate() {
-                                *out += pair.ft[(FT_DOF * slot + p, FT_DOF * column_slot + q)] * vq;
-                            }
+                    let pair = &pairs[index];
+                    // A sphere paired with its own image gets both columns (both slots
+                    // move with it).
+                    for (column_slot, t) in [pair.i, pair.j].into_iter().enumerate() {
+                        let block = pair
+                            .ft
+                            .fixed_view::<6, 6>(FT_DOF * slot, FT_DOF * column_slot)
+                            * rigid.sphere_block(t);
+                        match blocks.iter_mut().find(|(b, _)| *b == body_of[t]) {
+                            Some((_, sum)) => *sum += block,
+                            None => blocks.push((body_of[t], block)),
                         }
                     }
                 }
+                blocks
+            })
+            .collect();
+        Self {
+            pairs: pairs.len(),
+            rigid_blocks,
+        }
+    }
+
+    /// Pairs lubricated (images included).
+    pub fn pairs(&self) -> usize {
+        self.pairs
+    }
+
+    /// `Sigma_b^T Delta_bb Sigma_b` of every body `b`, the lubrication between its own
+    /// spheres in its friction: `sum over s in b of Sigma_s^T K_sb`.
+    pub fn body_resistances(&self, rigid: &RigidMap) -> Vec<Matrix6<f64>> {
+        let mut resistances = vec![Matrix6::zeros(); rigid.ncols() / 6];
+        for (s, blocks) in self.rigid_blocks.iter().enumerate() {
+            let body = rigid.body_of()[s];
+            if let Some((_, block)) = blocks.iter().find(|(b, _)| *b == body) {
+                resistances[body] += rigid.sphere_block(s).transpose() * block;
+            }
+        }
+        resistances
+    }
+
+    /// `Delta Sigma xi` for body velocities `xi` (6 per body; 6 per sphere out).
+    pub fn apply(&self, xi: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; FT_DOF * self.rigid_blocks.len()];
+        out.par_chunks_mut(FT_DOF)
+            .zip(self.rigid_blocks.par_iter())
+            .for_each(|(row, blocks)| {
+                let mut sum = Vector6::zeros();
+                for (body, block) in blocks {
+                    sum += block * Vector6::from_column_slice(&xi[6 * body..6 * body + 6]);
+                }
+                row.copy_from_slice(sum.as_slice());
             });
         out
     }
@@ -100,7 +141,7 @@ impl CoupledProblem {
         let (f, xi) = x.split_at(spheres);
         let (velocity_rows, force_rows) = out.split_at_mut(spheres);
         let u = self.rigid.apply(xi);
-        let mut far = self.near_field.apply(&u);
+        let mut far = self.near_field.apply(xi);
         for (g, fk) in far.iter_mut().zip(f) {
             *g = fk - *g;
         }
@@ -109,5 +150,103 @@ impl CoupledProblem {
             *row -= uk;
         }
         force_rows.copy_from_slice(&self.rigid.apply_transpose(f));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mobility::Truncation;
+    use crate::periodic::PeriodicCell;
+    use crate::stokesian::boundary::lubrication_pairs;
+    use crate::stokesian::near_field::{near_field_corrections_at, NearFieldOptions};
+    use nalgebra::{SVector, Vector3};
+
+    /// A touching doublet, a sphere near it and a lone sphere in a cell of side 4.5: the
+    /// 5 `a` cut-off pairs each sphere with its own images too (the doublet along `x`
+    /// with its own image at gap 0.4).
+    fn scene() -> (Vec<PairCorrection>, RigidMap) {
+        let cell = PeriodicCell::cubic(4.5).unwrap();
+        let positions = [
+            Vector3::new(1.0, 1.0, 1.0),
+            Vector3::new(3.1, 1.0, 1.0),
+            Vector3::new(1.3, 3.3, 1.2),
+            Vector3::new(2.6, 2.2, 3.4),
+        ];
+        let body_of = [0, 0, 1, 2];
+        let centres = [
+            Vector3::new(2.05, 1.0, 1.0),
+            positions[2],
+            positions[3] + Vector3::new(0.1, -0.2, 0.3),
+        ];
+        let pairs = lubrication_pairs(&cell, &positions, &body_of, 5.0, |_| true);
+        let corrections =
+            near_field_corrections_at(&pairs, &NearFieldOptions::default(), Truncation::Ft);
+        let rigid = RigidMap::new(&positions, &body_of, &centres, FT_DOF);
+        (corrections, rigid)
+    }
+
+    #[test]
+    fn delta_sigma_by_sphere_and_body_is_the_pairwise_product() {
+        let (pairs, rigid) = scene();
+        let body_of = rigid.body_of().to_vec();
+        assert!(
+            pairs.iter().any(|p| p.i == p.j),
+            "a sphere with its own image"
+        );
+        assert!(pairs.iter().any(|p| body_of[p.i] != body_of[p.j]), "bodies");
+        let xi: Vec<f64> = (0..18).map(|k| ((k * 7 % 11) as f64 - 5.0) / 3.0).collect();
+        let u = rigid.apply(&xi);
+        let mut pairwise = vec![0.0; u.len()];
+        for pair in &pairs {
+            let both = SVector::<f64, 12>::from_fn(|r, _| match r < FT_DOF {
+                true => u[FT_DOF * pair.i + r],
+                false => u[FT_DOF * pair.j + r - FT_DOF],
+            });
+            let f = pair.ft * both;
+            for r in 0..FT_DOF {
+                pairwise[FT_DOF * pair.i + r] += f[r];
+                pairwise[FT_DOF * pair.j + r] += f[FT_DOF + r];
+            }
+        }
+        let count = pairs.len();
+        let near = NearField::new(pairs, &rigid);
+        assert_eq!(near.pairs(), count);
+        let blocks = near.apply(&xi);
+        let scale = pairwise.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(scale > 0.1, "{scale}");
+        for (a, b) in blocks.iter().zip(&pairwise) {
+            // Reassociated sums of a few dozen terms: rounding only.
+            assert!((a - b).abs() < 1e-13 * scale, "{a} {b}");
+        }
+    }
+
+    #[test]
+    fn body_resistances_are_the_projected_pairs_within_each_body() {
+        let (pairs, rigid) = scene();
+        let body_of = rigid.body_of().to_vec();
+        let mut projected = vec![Matrix6::zeros(); 3];
+        for pair in &pairs {
+            for (sa, a) in [pair.i, pair.j].into_iter().enumerate() {
+                for (sb, b) in [pair.i, pair.j].into_iter().enumerate() {
+                    if body_of[a] == body_of[b] {
+                        let block = pair.ft.fixed_view::<6, 6>(FT_DOF * sa, FT_DOF * sb);
+                        projected[body_of[a]] += rigid.project_pair_block(a, b, &block);
+                    }
+                }
+            }
+        }
+        let near = NearField::new(pairs, &rigid);
+        for (body, (a, b)) in near
+            .body_resistances(&rigid)
+            .iter()
+            .zip(&projected)
+            .enumerate()
+        {
+            let scale = b.abs().max();
+            assert!(scale > 0.0, "body {body} is lubricated (its own images)");
+            assert!((a - b).abs().max() < 1e-13 * scale, "body {body}: {a} {b}");
+            assert!((a - a.transpose()).abs().max() < 1e-12 * scale, "symmetric");
+        }
     }
 }

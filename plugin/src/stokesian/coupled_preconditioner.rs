@@ -101,20 +101,12 @@ impl BlockTriangular {
             .par_iter()
             .map(|f| f.projected(rigid, &self_resistance))
             .collect();
-        let body_of = rigid.body_of();
-        let mut blocks = far_body.clone();
-        for pair in problem.near_field.pairs() {
-            let spheres = [pair.i, pair.j];
-            for (sa, &a) in spheres.iter().enumerate() {
-                for (sb, &b) in spheres.iter().enumerate() {
-                    if body_of[a] != body_of[b] {
-                        continue;
-                    }
-                    let block = pair.ft.fixed_view::<6, 6>(FT_DOF * sa, FT_DOF * sb);
-                    blocks[body_of[a]] += rigid.project_pair_block(a, b, &block);
-                }
-            }
-        }
+        let lubrication = problem.near_field.body_resistances(rigid);
+        let blocks = far_body
+            .iter()
+            .zip(lubrication)
+            .map(|(f, l)| f + l)
+            .collect();
         Ok(Self {
             self_resistance,
             far,
@@ -167,7 +159,7 @@ impl BlockTriangular {
         }
         // z_1 += (M_tilde^-1 + Delta) S z_2.
         let u = problem.rigid.apply(z2);
-        let lubrication = problem.near_field.apply(&u);
+        let lubrication = problem.near_field.apply(z2);
         let mut far = vec![0.0; spheres];
         self.resist_into(&u, &mut far);
         for ((z, a), b) in z1.iter_mut().zip(&far).zip(&lubrication) {

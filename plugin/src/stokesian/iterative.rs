@@ -177,15 +177,16 @@ impl IterativeSd {
             });
         }
         let corrections = near_field_corrections_at(&pairs, &options.near_field, truncation);
+        let rigid = RigidMap::new(
+            &bodies.positions,
+            config.body_of(),
+            &bodies.centres,
+            truncation.dof(),
+        );
         let problem = CoupledProblem {
             mobility,
-            rigid: RigidMap::new(
-                &bodies.positions,
-                config.body_of(),
-                &bodies.centres,
-                truncation.dof(),
-            ),
-            near_field: NearField::new(corrections, bodies.positions.len()),
+            near_field: NearField::new(corrections, &rigid),
+            rigid,
         };
         let local = || {
             BlockTriangular::new(&problem, &periodic_self_mobility(&cell)?)
@@ -214,7 +215,7 @@ impl IterativeSd {
 
     /// Number of lubricated pairs (images included).
     pub fn lubricated_pairs(&self) -> usize {
-        self.problem.near_field.pairs().len()
+        self.problem.near_field.pairs()
     }
 
     /// Warnings about the scene (a cell small against a body, thesis 8.1).

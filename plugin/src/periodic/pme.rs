@@ -242,18 +242,14 @@ impl SpectralEwald {
             buffers: Mutex::new(Vec::new()),
         };
         let [_, m1, m2] = params.grid;
-        let windows: Vec<[Stencil; 3]> = positions.iter().map(|x| wave.stencils(x)).collect();
-        let mut order: Vec<usize> = (0..positions.len()).collect();
-        order.sort_by_key(|&j| {
-            let s = &windows[j];
-            (s[0].indices[0] * m1 + s[1].indices[0]) * m2 + s[2].indices[0]
-        });
-        let mut windows: Vec<Option<[Stencil; 3]>> = windows.into_iter().map(Some).collect();
-        wave.windows = order
+        let mut windows: Vec<(usize, [Stencil; 3])> = positions
             .iter()
-            .map(|&j| windows[j].take().expect("each sphere once"))
+            .map(|x| wave.stencils(x))
+            .enumerate()
             .collect();
-        wave.order = order;
+        windows
+            .sort_by_key(|(_, s)| (s[0].indices[0] * m1 + s[1].indices[0]) * m2 + s[2].indices[0]);
+        (wave.order, wave.windows) = windows.into_iter().unzip();
         wave
     }
 

@@ -36,7 +36,7 @@ use crate::tensor::FT_DOF;
 use nalgebra::{Matrix6, Vector6};
 use rayon::prelude::*;
 
-/// The sparse near-field corrections `Delta`, kept as pairs and applied to rigid motions
+/// The sparse near-field corrections `Delta`, which only ever act on rigid motions, held
 /// as `Delta Sigma`: for every sphere `s` and every body `b` it has a lubricated partner
 /// in, the `6 x 6` block `K_sb = sum over its pairs (s, t), t in b, of Delta_st Sigma_t`
 /// ([`RigidMap::sphere_block`]), so that `Delta Sigma xi` costs one block per such
@@ -44,7 +44,7 @@ use rayon::prelude::*;
 /// partners in 12 `a` but one or two bodies.
 pub(crate) struct NearField {
     /// Pairs lubricated (images included).
-    pairs: usize,
+    pair_count: usize,
     /// `(body, K_sb)` for every sphere `s`.
     rigid_blocks: Vec<Vec<(usize, Matrix6<f64>)>>,
 }
@@ -83,14 +83,14 @@ impl NearField {
             })
             .collect();
         Self {
-            pairs: pairs.len(),
+            pair_count: pairs.len(),
             rigid_blocks,
         }
     }
 
     /// Pairs lubricated (images included).
-    pub fn pairs(&self) -> usize {
-        self.pairs
+    pub fn pair_count(&self) -> usize {
+        self.pair_count
     }
 
     /// `Sigma_b^T Delta_bb Sigma_b` of every body `b`, the lubrication between its own
@@ -211,7 +211,7 @@ mod tests {
         }
         let count = pairs.len();
         let near = NearField::new(pairs, &rigid);
-        assert_eq!(near.pairs(), count);
+        assert_eq!(near.pair_count(), count);
         let blocks = near.apply(&xi);
         let scale = pairwise.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(scale > 0.1, "{scale}");

@@ -215,7 +215,7 @@ impl IterativeSd {
 
     /// Number of lubricated pairs (images included).
     pub fn lubricated_pairs(&self) -> usize {
-        self.problem.near_field.pairs()
+        self.problem.near_field.pair_count()
     }
 
     /// Warnings about the scene (a cell small against a body, thesis 8.1).

@@ -29,12 +29,19 @@
 //! with `M`, and the preconditioner of [`super::coupled_preconditioner`] finds it in two
 //! iterations whatever `M`'s spectrum.
 
-use super::near_field::PairCorrection;
+use super::near_field::{near_field_corrections_at, NearFieldOptions};
+use crate::mobility::Truncation;
 use crate::periodic::PeriodicOperator;
 use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{Matrix6, Vector3, Vector6};
 use rayon::prelude::*;
+
+/// A lubricated pair: `(i, j, d = x_j - x_i (the image's), same body)`.
+pub(crate) type LubricatedPair = (usize, usize, Vector3<f64>, bool);
+
+/// Pairs whose `12 x 12` blocks exist at once while [`NearField`] is built (18 MB).
+const PAIRS_PER_BATCH: usize = 1 << 14;
 
 /// The sparse near-field corrections `Delta`, which only ever act on rigid motions, held
 /// as `Delta Sigma`: for every sphere `s` and every body `b` it has a lubricated partner
@@ -50,38 +57,51 @@ pub(crate) struct NearField {
 }
 
 impl NearField {
-    /// The corrections (F/T blocks, `12 x 12`) of the spheres of `rigid`, folded into the
-    /// blocks `K_sb` (the pairs themselves are not kept).
-    pub fn new(pairs: Vec<PairCorrection>, rigid: &RigidMap) -> Self {
-        let spheres = rigid.arms().len();
-        let mut memberships = vec![Vec::new(); spheres];
-        for (index, pair) in pairs.iter().enumerate() {
-            memberships[pair.i].push((index, 0));
-            memberships[pair.j].push((index, 1));
-        }
+    /// The corrections (F/T blocks, `12 x 12`) of the lubricated `pairs` (`(i, j, d,
+    /// same body)`, [`super::boundary::lubrication_pairs`]) of the spheres of `rigid`,
+    /// folded into the blocks `K_sb`. The pairs' blocks are made [`PAIRS_PER_BATCH`] at a
+    /// time and not kept: all at once they would be the peak memory of a large cell.
+    pub fn new(pairs: &[LubricatedPair], options: &NearFieldOptions, rigid: &RigidMap) -> Self {
+        Self::in_batches(pairs, options, rigid, PAIRS_PER_BATCH)
+    }
+
+    /// [`Self::new`] with `batch` pairs at a time.
+    fn in_batches(
+        pairs: &[LubricatedPair],
+        options: &NearFieldOptions,
+        rigid: &RigidMap,
+        batch: usize,
+    ) -> Self {
         let body_of = rigid.body_of();
-        let rigid_blocks = memberships
-            .par_iter()
-            .map(|memberships| {
-                let mut blocks: Vec<(usize, Matrix6<f64>)> = Vec::new();
-                for &(index, slot) in memberships {
-                    let pair = &pairs[index];
-                    // A sphere paired with its own image gets both columns (both slots
-                    // move with it).
-                    for (column_slot, t) in [pair.i, pair.j].into_iter().enumerate() {
-                        let block = pair
-                            .ft
-                            .fixed_view::<6, 6>(FT_DOF * slot, FT_DOF * column_slot)
-                            * rigid.sphere_block(t);
-                        match blocks.iter_mut().find(|(b, _)| *b == body_of[t]) {
-                            Some((_, sum)) => *sum += block,
-                            None => blocks.push((body_of[t], block)),
-                        }
-                    }
+        let mut rigid_blocks: Vec<Vec<(usize, Matrix6<f64>)>> = vec![Vec::new(); body_of.len()];
+        for batch in pairs.chunks(batch) {
+            // Per pair, in the order they are added: rows of `i` then of `j` (a sphere
+            // paired with its own image gets all four, both slots move with it), each
+            // against the columns of `i` then of `j`.
+            let folded: Vec<[(usize, usize, Matrix6<f64>); 4]> =
+                near_field_corrections_at(batch, options, Truncation::Ft)
+                    .par_iter()
+                    .map(|pair| {
+                        let spheres = [pair.i, pair.j];
+                        std::array::from_fn(|entry| {
+                            let (slot, column_slot) = (entry / 2, entry % 2);
+                            let t = spheres[column_slot];
+                            let block = pair
+                                .ft
+                                .fixed_view::<6, 6>(FT_DOF * slot, FT_DOF * column_slot)
+                                * rigid.sphere_block(t);
+                            (spheres[slot], body_of[t], block)
+                        })
+                    })
+                    .collect();
+            for (s, body, block) in folded.into_iter().flatten() {
+                let blocks = &mut rigid_blocks[s];
+                match blocks.iter_mut().find(|(b, _)| *b == body) {
+                    Some((_, sum)) => *sum += block,
+                    None => blocks.push((body, block)),
                 }
-                blocks
-            })
-            .collect();
+            }
+        }
         Self {
             pair_count: pairs.len(),
             rigid_blocks,
@@ -156,16 +176,15 @@ impl CoupledProblem {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mobility::Truncation;
     use crate::periodic::PeriodicCell;
     use crate::stokesian::boundary::lubrication_pairs;
-    use crate::stokesian::near_field::{near_field_corrections_at, NearFieldOptions};
-    use nalgebra::{SVector, Vector3};
+    use crate::stokesian::near_field::PairCorrection;
+    use nalgebra::SVector;
 
     /// A touching doublet, a sphere near it and a lone sphere in a cell of side 4.5: the
     /// 5 `a` cut-off pairs each sphere with its own images too (the doublet along `x`
     /// with its own image at gap 0.4).
-    fn scene() -> (Vec<PairCorrection>, RigidMap) {
+    fn scene() -> (Vec<LubricatedPair>, Vec<PairCorrection>, RigidMap) {
         let cell = PeriodicCell::cubic(4.5).unwrap();
         let positions = [
             Vector3::new(1.0, 1.0, 1.0),
@@ -183,12 +202,12 @@ mod tests {
         let corrections =
             near_field_corrections_at(&pairs, &NearFieldOptions::default(), Truncation::Ft);
         let rigid = RigidMap::new(&positions, &body_of, &centres, FT_DOF);
-        (corrections, rigid)
+        (pairs, corrections, rigid)
     }
 
     #[test]
     fn delta_sigma_by_sphere_and_body_is_the_pairwise_product() {
-        let (pairs, rigid) = scene();
+        let (geometry, pairs, rigid) = scene();
         let body_of = rigid.body_of().to_vec();
         assert!(
             pairs.iter().any(|p| p.i == p.j),
@@ -210,9 +229,12 @@ mod tests {
             }
         }
         let count = pairs.len();
-        let near = NearField::new(pairs, &rigid);
+        let near = NearField::new(&geometry, &NearFieldOptions::default(), &rigid);
         assert_eq!(near.pair_count(), count);
         let blocks = near.apply(&xi);
+        // Batches change nothing: each sphere's blocks are summed in the pairs' order.
+        let batched = NearField::in_batches(&geometry, &NearFieldOptions::default(), &rigid, 2);
+        assert_eq!(batched.apply(&xi), blocks);
         let scale = pairwise.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(scale > 0.1, "{scale}");
         for (a, b) in blocks.iter().zip(&pairwise) {
@@ -223,7 +245,7 @@ mod tests {
 
     #[test]
     fn body_resistances_are_the_projected_pairs_within_each_body() {
-        let (pairs, rigid) = scene();
+        let (geometry, pairs, rigid) = scene();
         let body_of = rigid.body_of().to_vec();
         let mut projected = vec![Matrix6::zeros(); 3];
         for pair in &pairs {
@@ -236,7 +258,7 @@ mod tests {
                 }
             }
         }
-        let near = NearField::new(pairs, &rigid);
+        let near = NearField::new(&geometry, &NearFieldOptions::default(), &rigid);
         for (body, (a, b)) in near
             .body_resistances(&rigid)
             .iter()

@@ -15,7 +15,7 @@ use super::coarse_correction::{CoarseMobility, TwoLevel};
 use super::coupled::{CoupledProblem, NearField};
 use super::coupled_preconditioner::{BlockTriangular, SingularBody};
 use super::model::Model;
-use super::near_field::{near_field_corrections_at, NearFieldOptions};
+use super::near_field::NearFieldOptions;
 use super::system::{SphereLoads, MAX_DENSE_BYTES};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
@@ -176,7 +176,6 @@ impl IterativeSd {
                 gib: (pairs.len() * block_bytes) as f64 / f64::from(1u32 << 30),
             });
         }
-        let corrections = near_field_corrections_at(&pairs, &options.near_field, truncation);
         let rigid = RigidMap::new(
             &bodies.positions,
             config.body_of(),
@@ -185,7 +184,7 @@ impl IterativeSd {
         );
         let problem = CoupledProblem {
             mobility,
-            near_field: NearField::new(corrections, &rigid),
+            near_field: NearField::new(&pairs, &options.near_field, &rigid),
             rigid,
         };
         let local = || {

@@ -117,8 +117,9 @@ pub enum IterativeSdError {
     /// Only the F/T truncation has a matrix-free periodic mobility.
     #[error("the iterative periodic solve supports the F/T models (rpy-ft, sd-ft) only, not {0}")]
     NeedsFt(Model),
-    /// The lubrication blocks would exceed [`MAX_DENSE_BYTES`] (checked before any is
-    /// built); a smaller lubrication cut-off needs fewer.
+    /// The lubrication blocks could exceed [`MAX_DENSE_BYTES`] (checked before any is
+    /// built): the folded `Delta Sigma` holds up to four `6 x 6` blocks per pair, as many
+    /// bytes as the pair's own block; a smaller lubrication cut-off needs fewer.
     #[error("{pairs} lubricated pairs need {gib:.1} GiB of pair blocks (limit 8 GiB); use a smaller lubrication cut-off or fewer spheres")]
     TooManyPairs {
         /// Pairs within the cut-off (images included).

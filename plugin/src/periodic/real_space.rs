@@ -1,7 +1,8 @@
 //! The real-space part of the periodic mobility as a sparse block operator: for every
 //! sphere the `6 x 6` blocks of the neighbours within `r_c` (all images summed), found by a
 //! cell list (`O(N)` for bounded density), plus its own block (isolated sphere, its
-//! images, minus the wave part's self-interaction). Rows are independent, so the product
+//! images, minus the wave part's self-interaction). A pair's block is stored once, for
+//! `i < j`, and read transposed by the row of `j`; rows are independent, so the product
 //! runs in parallel over spheres.
 
 use nalgebra::Vector3;
@@ -12,10 +13,13 @@ use super::kernels::{add_real_ft, wave_self_ft};
 use crate::mobility::{self_mobility_ft, BlockFt};
 use crate::tensor::FT_DOF;
 
-/// Neighbour blocks per sphere (both `(i, j)` and `(j, i)` are stored).
+/// Neighbour blocks, one per pair: the grand mobility is symmetric, `M_ji = M_ij^T`.
 pub struct RealSpace {
-    /// `rows[i]` = `(j, M_ij)` over neighbours `j != i`.
-    rows: Vec<Vec<(usize, BlockFt)>>,
+    /// `M_ij` of every neighbour pair `i < j` (all images summed).
+    blocks: Vec<BlockFt>,
+    /// `rows[i]` = `(j, pair)` over neighbours `j != i`: `M_ij` is `blocks[pair]` for
+    /// `j > i` and its transpose for `j < i`.
+    rows: Vec<Vec<(usize, usize)>>,
     /// Own block of every sphere (the same for all).
     own: BlockFt,
 }
@@ -34,32 +38,37 @@ impl RealSpace {
         }
         let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
         let neighbours = neighbour_lists(cell, positions, r_c);
-        let rc2 = r_c * r_c;
-        let rows = neighbours
-            .par_iter()
+        let pairs: Vec<(usize, usize)> = neighbours
+            .iter()
             .enumerate()
-            .map(|(i, list)| {
-                list.iter()
-                    .map(|&j| {
-                        let r = cell.minimum_image(&(positions[i] - positions[j]));
-                        let mut block = BlockFt::zeros();
-                        for n in &lattice {
-                            let d = r + n;
-                            if d.norm_squared() < rc2 {
-                                add_real_ft(&d, xi, &mut block);
-                            }
-                        }
-                        (j, block)
-                    })
-                    .collect()
+            .flat_map(|(i, list)| list.iter().filter(move |&&j| j > i).map(move |&j| (i, j)))
+            .collect();
+        let rc2 = r_c * r_c;
+        let blocks = pairs
+            .par_iter()
+            .map(|&(i, j)| {
+                let r = cell.minimum_image(&(positions[i] - positions[j]));
+                let mut block = BlockFt::zeros();
+                for n in &lattice {
+                    let d = r + n;
+                    if d.norm_squared() < rc2 {
+                        add_real_ft(&d, xi, &mut block);
+                    }
+                }
+                block
             })
             .collect();
-        Self { rows, own }
+        let mut rows = vec![Vec::new(); positions.len()];
+        for (pair, &(i, j)) in pairs.iter().enumerate() {
+            rows[i].push((j, pair));
+            rows[j].push((i, pair));
+        }
+        Self { blocks, rows, own }
     }
 
-    /// Number of stored neighbour blocks.
+    /// Number of stored neighbour blocks (one per pair).
     pub fn blocks(&self) -> usize {
-        self.rows.iter().map(Vec::len).sum()
+        self.blocks.len()
     }
 
     /// `out += M_real f` for grand vectors of 6 entries per sphere.
@@ -70,8 +79,12 @@ impl RealSpace {
             .for_each(|(i, (y, row))| {
                 let mut acc = [0.0; FT_DOF];
                 add_block(&self.own, &f[i * FT_DOF..(i + 1) * FT_DOF], &mut acc);
-                for (j, block) in row {
-                    add_block(block, &f[j * FT_DOF..(j + 1) * FT_DOF], &mut acc);
+                for &(j, pair) in row {
+                    let x = &f[j * FT_DOF..(j + 1) * FT_DOF];
+                    match j > i {
+                        true => add_block(&self.blocks[pair], x, &mut acc),
+                        false => add_block_transposed(&self.blocks[pair], x, &mut acc),
+                    }
                 }
                 for (o, a) in y.iter_mut().zip(acc) {
                     *o += a;
@@ -86,6 +99,18 @@ fn add_block(block: &BlockFt, x: &[f64], acc: &mut [f64; FT_DOF]) {
         for p in 0..FT_DOF {
             acc[p] += block[(p, q)] * xq;
         }
+    }
+}
+
+/// `acc += B^T x`: column `p` of `B` (contiguous) against `x`.
+fn add_block_transposed(block: &BlockFt, x: &[f64], acc: &mut [f64; FT_DOF]) {
+    for (p, a) in acc.iter_mut().enumerate() {
+        *a += block
+            .column(p)
+            .iter()
+            .zip(x)
+            .map(|(b, x)| b * x)
+            .sum::<f64>();
     }
 }
 
@@ -156,4 +181,53 @@ pub(crate) fn neighbour_lists(
             list
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::periodic::random_suspension;
+    use crate::random::Rng;
+
+    #[test]
+    fn each_pair_stored_once_gives_the_product_of_both_blocks() {
+        // Against every row's blocks summed afresh from the minimum image of `x_i - x_j`:
+        // `M_ji = M_ij^T` must hold for the transposed read to be right (the `U <- T`
+        // blocks are odd in `r`, so a plain copy would be wrong).
+        let cell = PeriodicCell::cubic(12.0).unwrap();
+        let x = random_suspension(60, &cell, 0.5, 4).unwrap();
+        let (xi, r_c) = (0.5, 5.5);
+        let real = RealSpace::new(&cell, &x, xi, r_c);
+        let mut rng = Rng::new(3);
+        let f: Vec<f64> = (0..6 * x.len())
+            .map(|_| 2.0 * rng.uniform() - 1.0)
+            .collect();
+        let mut stored = vec![0.0; f.len()];
+        real.apply_add(&f, &mut stored);
+        let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
+        let lists = neighbour_lists(&cell, &x, r_c);
+        assert_eq!(real.blocks() * 2, lists.iter().map(Vec::len).sum::<usize>());
+        for (i, list) in lists.iter().enumerate() {
+            let mut acc = [0.0; FT_DOF];
+            add_block(&real.own, &f[6 * i..6 * i + 6], &mut acc);
+            for &j in list {
+                let r = cell.minimum_image(&(x[i] - x[j]));
+                let mut block = BlockFt::zeros();
+                for n in lattice
+                    .iter()
+                    .filter(|n| (r + *n).norm_squared() < r_c * r_c)
+                {
+                    add_real_ft(&(r + n), xi, &mut block);
+                }
+                add_block(&block, &f[6 * j..6 * j + 6], &mut acc);
+            }
+            for (k, a) in acc.iter().enumerate() {
+                let got = stored[6 * i + k];
+                assert!(
+                    (got - a).abs() < 1e-14 * a.abs().max(1.0),
+                    "{i} {k}: {got} {a}"
+                );
+            }
+        }
+    }
 }

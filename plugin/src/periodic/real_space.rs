@@ -43,19 +43,11 @@ impl RealSpace {
             .enumerate()
             .flat_map(|(i, list)| list.iter().filter(move |&&j| j > i).map(move |&j| (i, j)))
             .collect();
-        let rc2 = r_c * r_c;
         let blocks = pairs
             .par_iter()
             .map(|&(i, j)| {
                 let r = cell.minimum_image(&(positions[i] - positions[j]));
-                let mut block = BlockFt::zeros();
-                for n in &lattice {
-                    let d = r + n;
-                    if d.norm_squared() < rc2 {
-                        add_real_ft(&d, xi, &mut block);
-                    }
-                }
-                block
+                pair_block(&r, &lattice, xi, r_c)
             })
             .collect();
         let mut rows = vec![Vec::new(); positions.len()];
@@ -91,6 +83,19 @@ impl RealSpace {
                 }
             });
     }
+}
+
+/// `M_ij` for the minimum image `r = x_i - x_j`: the images `r + n` of `lattice` closer
+/// than `r_c`.
+fn pair_block(r: &Vector3<f64>, lattice: &[Vector3<f64>], xi: f64, r_c: f64) -> BlockFt {
+    let mut block = BlockFt::zeros();
+    for n in lattice {
+        let d = r + n;
+        if d.norm_squared() < r_c * r_c {
+            add_real_ft(&d, xi, &mut block);
+        }
+    }
+    block
 }
 
 fn add_block(block: &BlockFt, x: &[f64], acc: &mut [f64; FT_DOF]) {
@@ -191,9 +196,10 @@ mod tests {
 
     #[test]
     fn each_pair_stored_once_gives_the_product_of_both_blocks() {
-        // Against every row's blocks summed afresh from the minimum image of `x_i - x_j`:
-        // `M_ji = M_ij^T` must hold for the transposed read to be right (the `U <- T`
-        // blocks are odd in `r`, so a plain copy would be wrong).
+        // Against every row's blocks made afresh from the minimum image of `x_i - x_j`
+        // (their values are checked against the dense Ewald sum in `pme_tests`): `M_ji =
+        // M_ij^T` must hold for the transposed read to be right (the `U <- T` blocks are
+        // odd in `r`, so a plain copy would be wrong).
         let cell = PeriodicCell::cubic(12.0).unwrap();
         let x = random_suspension(60, &cell, 0.5, 4).unwrap();
         let (xi, r_c) = (0.5, 5.5);
@@ -211,14 +217,7 @@ mod tests {
             let mut acc = [0.0; FT_DOF];
             add_block(&real.own, &f[6 * i..6 * i + 6], &mut acc);
             for &j in list {
-                let r = cell.minimum_image(&(x[i] - x[j]));
-                let mut block = BlockFt::zeros();
-                for n in lattice
-                    .iter()
-                    .filter(|n| (r + *n).norm_squared() < r_c * r_c)
-                {
-                    add_real_ft(&(r + n), xi, &mut block);
-                }
+                let block = pair_block(&cell.minimum_image(&(x[i] - x[j])), &lattice, xi, r_c);
                 add_block(&block, &f[6 * j..6 * j + 6], &mut acc);
             }
             for (k, a) in acc.iter().enumerate() {

@@ -15,7 +15,7 @@
 //! as such); a body as long as the cell is an error (it would touch its own images and its
 //! unwrapping is ambiguous), and so is any overlap through the boundary.
 
-use super::near_field::NearFieldOptions;
+use super::near_field::{LubricatedPair, NearFieldOptions};
 use super::system::SdError;
 use crate::characterize::longest_distance;
 use crate::geometry::{Configuration, INTRA_BODY_OVERLAP_TOLERANCE};
@@ -57,7 +57,7 @@ pub(crate) struct PeriodicScene {
     pub ewald: EwaldInfo,
     /// Lubrication pairs `(i, j, d, same_body)`: sphere `i` and the image of `j` at
     /// `x_i + d` (`i = j` for a sphere and its own image, one of each `{n, -n}`).
-    pub pairs: Vec<(usize, usize, Vector3<f64>, bool)>,
+    pub pairs: Vec<LubricatedPair>,
     /// Warnings (cell small against a body).
     pub warnings: Vec<String>,
 }
@@ -167,7 +167,7 @@ pub(crate) fn lubrication_pairs(
     body_of: &[usize],
     cutoff: f64,
     lubricate: impl Fn(bool) -> bool,
-) -> Vec<(usize, usize, Vector3<f64>, bool)> {
+) -> Vec<LubricatedPair> {
     let mut pairs = Vec::new();
     if !(lubricate(true) || lubricate(false)) {
         return pairs;

@@ -29,16 +29,13 @@
 //! with `M`, and the preconditioner of [`super::coupled_preconditioner`] finds it in two
 //! iterations whatever `M`'s spectrum.
 
-use super::near_field::{near_field_corrections_at, NearFieldOptions};
+use super::near_field::{near_field_corrections_at, LubricatedPair, NearFieldOptions};
 use crate::mobility::Truncation;
 use crate::periodic::PeriodicOperator;
 use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
-use nalgebra::{Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix6, Vector6};
 use rayon::prelude::*;
-
-/// A lubricated pair: `(i, j, d = x_j - x_i (the image's), same body)`.
-pub(crate) type LubricatedPair = (usize, usize, Vector3<f64>, bool);
 
 /// Pairs whose `12 x 12` blocks exist at once while [`NearField`] is built (18 MB).
 const PAIRS_PER_BATCH: usize = 1 << 14;
@@ -179,7 +176,7 @@ mod tests {
     use crate::periodic::PeriodicCell;
     use crate::stokesian::boundary::lubrication_pairs;
     use crate::stokesian::near_field::PairCorrection;
-    use nalgebra::SVector;
+    use nalgebra::{SVector, Vector3};
 
     /// A touching doublet, a sphere near it and a lone sphere in a cell of side 4.5: the
     /// 5 `a` cut-off pairs each sphere with its own images too (the doublet along `x`

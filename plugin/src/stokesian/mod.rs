@@ -35,8 +35,8 @@ pub use iterative::{
 };
 pub use model::{Lubrication, Model, UnknownModel};
 pub use near_field::{
-    near_field_corrections_at, pair_correction, pair_correction_direct, NearFieldOptions,
-    PairCorrection, PairEvaluation, PairFarField, FTS_CUTOFF, FT_CUTOFF,
+    near_field_corrections_at, pair_correction, pair_correction_direct, LubricatedPair,
+    NearFieldOptions, PairCorrection, PairEvaluation, PairFarField, FTS_CUTOFF, FT_CUTOFF,
 };
 pub use reused_factorisation::{FactoredReference, SequenceMobility, REUSE_FROM_UNKNOWNS};
 pub(crate) use solution_history::SolutionHistory;

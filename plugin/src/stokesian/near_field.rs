@@ -264,12 +264,14 @@ pub fn near_field_corrections(
     near_field_corrections_at(&pairs, options, far)
 }
 
-/// As `near_field_corrections` for pairs `(i, j, d, same_body)` given with their
-/// displacement `d = x_j - x_i` (in a periodic cell: to any image of `j`, and `i = j` for
-/// a sphere and one of its images) and whether the two spheres belong to one rigid body
-/// (not to a body and its image).
+/// A pair `(i, j, d, same_body)` given with its displacement `d = x_j - x_i` (in a periodic
+/// cell: to any image of `j`, and `i = j` for a sphere and one of its images) and whether
+/// the two spheres belong to one rigid body (not to a body and its image).
+pub type LubricatedPair = (usize, usize, Vector3<f64>, bool);
+
+/// As `near_field_corrections` for [`LubricatedPair`]s.
 pub fn near_field_corrections_at(
-    pairs: &[(usize, usize, Vector3<f64>, bool)],
+    pairs: &[LubricatedPair],
     options: &NearFieldOptions,
     far: impl Into<PairFarField>,
 ) -> Vec<PairCorrection> {

@@ -263,7 +263,7 @@ enum SceneMobility {
     Dense(nalgebra::Cholesky<f64, nalgebra::Dyn>),
     /// A periodic scene of [`ITERATIVE_FROM_SPHERES`] spheres or more with an F/T model:
     /// the matrix-free solve (PME far field, sparse lubrication, GMRES to
-    /// [`crate::stokesian::GMRES_TOLERANCE`]), which needs memory and time per product linear in `N` (times
+    /// [`crate::stokesian::RESIDUAL_PER_EWALD_TOLERANCE`] times the Ewald tolerance), which needs memory and time per product linear in `N` (times
     /// `log N`) where the dense solve needs `N^2` and `N^3`.
     Iterative(Box<IterativeSd>),
 }

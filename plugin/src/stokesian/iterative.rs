@@ -34,10 +34,21 @@ use nalgebra::{Matrix6, Vector3};
 /// residual).
 pub const ITERATIVE_FROM_SPHERES: usize = 1000;
 
-/// Relative residual of the coupled system asked of GMRES wherever the engine chooses the
-/// matrix-free solve itself ([`ITERATIVE_FROM_SPHERES`]): small enough that the answer is
-/// the dense one to the Ewald tolerance.
+/// Relative residual of a block system that stands in for a direct solve (the coupled
+/// system at the default Ewald tolerance, [`RESIDUAL_PER_EWALD_TOLERANCE`]; the free-space
+/// reused factorisation of `reused_factorisation`).
 pub const GMRES_TOLERANCE: f64 = 1e-10;
+
+/// Relative residual of the coupled system asked of GMRES wherever the engine chooses the
+/// matrix-free solve itself ([`ITERATIVE_FROM_SPHERES`]), per unit of the Ewald entry
+/// tolerance: two decades below the far field's own error, so that the answer is the dense
+/// one to the Ewald tolerance (at the default 1e-8, [`GMRES_TOLERANCE`]), and no tighter:
+/// a looser Ewald tolerance asks for fewer iterations too.
+pub const RESIDUAL_PER_EWALD_TOLERANCE: f64 = 1e-2;
+
+/// The smallest relative residual asked of GMRES (double precision's reach on these
+/// systems), whatever the Ewald tolerance.
+const SMALLEST_RESIDUAL: f64 = 1e-13;
 
 /// Entry tolerance of the Ewald sum of the preconditioner's self block (a preconditioner
 /// needs no more).
@@ -88,8 +99,8 @@ impl Default for IterativeSdOptions {
 
 impl IterativeSdOptions {
     /// The options with which the engine chooses the matrix-free solve itself (from
-    /// [`ITERATIVE_FROM_SPHERES`]): GMRES to [`GMRES_TOLERANCE`], so that the answer is the
-    /// dense one to the Ewald tolerance.
+    /// [`ITERATIVE_FROM_SPHERES`]): GMRES to [`RESIDUAL_PER_EWALD_TOLERANCE`] times the
+    /// Ewald tolerance, so that the answer is the dense one to the Ewald tolerance.
     pub fn in_place_of_dense(
         model: Model,
         near_field: NearFieldOptions,
@@ -100,7 +111,7 @@ impl IterativeSdOptions {
             near_field,
             ewald_tolerance,
             solver: GmresOptions {
-                tolerance: GMRES_TOLERANCE,
+                tolerance: (RESIDUAL_PER_EWALD_TOLERANCE * ewald_tolerance).max(SMALLEST_RESIDUAL),
                 ..GmresOptions::default()
             },
             ..Self::default()

@@ -399,3 +399,36 @@ fn a_bodys_own_far_field_in_the_preconditioner_cuts_the_iterations() {
         assert!(diff < AGREEMENT, "{model}: {diff:e}");
     }
 }
+
+#[test]
+fn the_engines_residual_follows_the_ewald_tolerance() {
+    // Where the engine chooses the matrix-free solve itself, GMRES stops two decades below
+    // the far field's entry error: a looser Ewald tolerance (1e-5) takes fewer iterations
+    // than the default 1e-8, and its answer stays within the bound of `AGREEMENT` at that
+    // tolerance, `20 (2 N tol + tol_GMRES)` (1.6e-2 here), of the dense answer at 1e-8
+    // (measured: 4.6e-5 in 21 iterations against 8.6e-8 in 27).
+    let (config, cell) = suspension(40, 0.1, 21);
+    let f = loads(config.n_bodies(), 21);
+    let dense = dense_velocities(&config, cell, Model::SdFt, &f);
+    let solve = |ewald: f64| {
+        let options =
+            IterativeSdOptions::in_place_of_dense(Model::SdFt, NearFieldOptions::default(), ewald);
+        let (xi, info) = IterativeSd::new(&config, cell, &options)
+            .unwrap()
+            .body_velocities(&f)
+            .unwrap();
+        assert!(
+            info.residual <= RESIDUAL_PER_EWALD_TOLERANCE * ewald,
+            "{info:?}"
+        );
+        (relative_difference(&xi, &dense), info.iterations)
+    };
+    let (loose, loose_iterations) = solve(1e-5);
+    let (tight, tight_iterations) = solve(1e-8);
+    assert!(tight < AGREEMENT, "{tight:e}");
+    assert!(loose < 20.0 * (2.0 * 40.0 * 1e-5 + 1e-7), "{loose:e}");
+    assert!(
+        loose_iterations < tight_iterations,
+        "{loose_iterations} against {tight_iterations}"
+    );
+}

@@ -31,7 +31,7 @@ pub use far_field::FarField;
 pub use group_response::GroupResponse;
 pub use iterative::{
     IterativeSd, IterativeSdError, IterativeSdOptions, IterativeSolution, Preconditioner,
-    GMRES_TOLERANCE, ITERATIVE_FROM_SPHERES,
+    GMRES_TOLERANCE, ITERATIVE_FROM_SPHERES, RESIDUAL_PER_EWALD_TOLERANCE,
 };
 pub use model::{Lubrication, Model, UnknownModel};
 pub use near_field::{

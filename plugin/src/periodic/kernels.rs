@@ -93,18 +93,77 @@ pub fn real_envelope(r: f64, xi: f64) -> f64 {
 /// Adds the real-space block for the displacement `d = x_i - x_j + n` (receiver minus
 /// source, one image) to `out`.
 pub fn add_real_ft(d: &Vector3<f64>, xi: f64, out: &mut BlockFt) {
-    let r = d.norm();
-    let e = d / r;
-    let [a_i, a_ee, b, c_ee, c_i] = real_radial(r, xi);
-    let cross = cross_left(&e) * (C * b);
-    for p in 0..3 {
-        for q in 0..3 {
-            let ee = e[p] * e[q];
-            let id = if p == q { 1.0 } else { 0.0 };
-            out[(p, q)] += C * (a_i * id + a_ee * ee);
-            out[(3 + p, 3 + q)] += 0.5 * C * (c_i * id + c_ee * ee);
-            out[(p, 3 + q)] += cross[(p, q)];
-            out[(3 + p, q)] += cross[(p, q)];
+    RealPairFt::new(d, xi).add_to(out);
+}
+
+/// The real-space block of one image `d = x_i - x_j + n` in the form the module
+/// documentation gives it: the direction `e = d/|d|` and five coefficients,
+/// `[[uf_i I + uf_ee e e, rot [e]x], [rot [e]x, ot_i I + ot_ee e e]]` (64 bytes where the
+/// `6 x 6` block takes 288). `M_ji = M_ij^T` is the same with `-rot`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RealPairFt {
+    e: [f64; 3],
+    /// `c A_I`, `c A_ee` (`U <- F`).
+    uf_i: f64,
+    uf_ee: f64,
+    /// `c B` (`U <- T` and `Omega <- F`).
+    rot: f64,
+    /// `(c/2) C_I`, `(c/2) C_ee` (`Omega <- T`).
+    ot_i: f64,
+    ot_ee: f64,
+}
+
+impl RealPairFt {
+    /// The block of displacement `d` (receiver minus source) for splitting `xi`.
+    pub fn new(d: &Vector3<f64>, xi: f64) -> Self {
+        let r = d.norm();
+        let [a_i, a_ee, b, c_ee, c_i] = real_radial(r, xi);
+        Self {
+            e: [d.x / r, d.y / r, d.z / r],
+            uf_i: C * a_i,
+            uf_ee: C * a_ee,
+            rot: C * b,
+            ot_i: 0.5 * C * c_i,
+            ot_ee: 0.5 * C * c_ee,
+        }
+    }
+
+    /// `out += M_ij` as a `6 x 6` block.
+    pub fn add_to(&self, out: &mut BlockFt) {
+        let e = Vector3::from(self.e);
+        let cross = cross_left(&e) * self.rot;
+        for p in 0..3 {
+            for q in 0..3 {
+                let ee = e[p] * e[q];
+                let id = if p == q { 1.0 } else { 0.0 };
+                out[(p, q)] += self.uf_i * id + self.uf_ee * ee;
+                out[(3 + p, 3 + q)] += self.ot_i * id + self.ot_ee * ee;
+                out[(p, 3 + q)] += cross[(p, q)];
+                out[(3 + p, q)] += cross[(p, q)];
+            }
+        }
+    }
+
+    /// `acc += M_ij x` (or `M_ij^T x` when `transposed`) for `x = [F, T]`, `acc = [U, Omega]`:
+    /// `U = uf_i F + uf_ee e (e.F) + s rot e x T`, `Omega = s rot e x F + ot_i T + ot_ee e (e.T)`
+    /// with `s = -1` for the transpose.
+    pub fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; 6]) {
+        let e = self.e;
+        let rot = if transposed { -self.rot } else { self.rot };
+        let (f, t) = (&x[..3], &x[3..6]);
+        let e_f = e[0] * f[0] + e[1] * f[1] + e[2] * f[2];
+        let e_t = e[0] * t[0] + e[1] * t[1] + e[2] * t[2];
+        let cross = |v: &[f64]| {
+            [
+                e[1] * v[2] - e[2] * v[1],
+                e[2] * v[0] - e[0] * v[2],
+                e[0] * v[1] - e[1] * v[0],
+            ]
+        };
+        let (e_x_f, e_x_t) = (cross(f), cross(t));
+        for k in 0..3 {
+            acc[k] += self.uf_i * f[k] + self.uf_ee * e_f * e[k] + rot * e_x_t[k];
+            acc[3 + k] += rot * e_x_f[k] + self.ot_i * t[k] + self.ot_ee * e_t * e[k];
         }
     }
 }

@@ -1,27 +1,59 @@
 //! The real-space part of the periodic mobility as a sparse block operator: for every
-//! sphere the `6 x 6` blocks of the neighbours within `r_c` (all images summed), found by a
-//! cell list (`O(N)` for bounded density), plus its own block (isolated sphere, its
-//! images, minus the wave part's self-interaction). A pair's block is stored once, for
-//! `i < j`, and read transposed by the row of `j`; rows are independent, so the product
-//! runs in parallel over spheres.
+//! sphere the blocks of the neighbours within `r_c`, found by a cell list (`O(N)` for
+//! bounded density), plus its own block (isolated sphere, its images, minus the wave
+//! part's self-interaction). A pair's block is stored once, for `i < j`, and read
+//! transposed by the row of `j`; rows are independent, so the product runs in parallel
+//! over spheres. Where `r_c <= L/2` along every axis only one image of a pair is that
+//! close, and its block is kept as a direction and five coefficients
+//! ([`RealPairFt`]: a quarter of the `6 x 6` block's bytes, which the product, bound by
+//! memory traffic, reads once per iteration); in smaller cells the images' blocks are
+//! summed into a `6 x 6` block.
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use super::cell::PeriodicCell;
-use super::kernels::{add_real_ft, wave_self_ft};
+use super::kernels::{add_real_ft, wave_self_ft, RealPairFt};
 use crate::mobility::{self_mobility_ft, BlockFt};
 use crate::tensor::FT_DOF;
 
 /// Neighbour blocks, one per pair: the grand mobility is symmetric, `M_ji = M_ij^T`.
 pub struct RealSpace {
-    /// `M_ij` of every neighbour pair `i < j` (all images summed).
-    blocks: Vec<BlockFt>,
-    /// `rows[i]` = `(j, pair)` over neighbours `j != i`: `M_ij` is `blocks[pair]` for
+    /// `M_ij` of every neighbour pair `i < j`.
+    pairs: PairBlocks,
+    /// `rows[i]` = `(j, pair)` over neighbours `j != i`: `M_ij` is block `pair` for
     /// `j > i` and its transpose for `j < i`.
     rows: Vec<Vec<(usize, usize)>>,
     /// Own block of every sphere (the same for all).
     own: BlockFt,
+}
+
+/// The stored blocks of the neighbour pairs.
+enum PairBlocks {
+    /// One image per pair (`r_c <= L/2` along every axis).
+    OneImage(Vec<RealPairFt>),
+    /// Every image closer than `r_c` summed.
+    Summed(Vec<BlockFt>),
+}
+
+/// A stored pair block: `acc += M_ij x`, or `M_ij^T x` when `transposed`.
+trait PairBlock: Sync {
+    fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; FT_DOF]);
+}
+
+impl PairBlock for RealPairFt {
+    fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; FT_DOF]) {
+        RealPairFt::add_product(self, x, transposed, acc);
+    }
+}
+
+impl PairBlock for BlockFt {
+    fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; FT_DOF]) {
+        match transposed {
+            false => add_block(self, x, acc),
+            true => add_block_transposed(self, x, acc),
+        }
+    }
 }
 
 impl RealSpace {
@@ -36,35 +68,58 @@ impl RealSpace {
         for n in cell.lattice_vectors(r_c).iter().skip(1) {
             add_real_ft(n, xi, &mut own);
         }
-        let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
         let neighbours = neighbour_lists(cell, positions, r_c);
         let pairs: Vec<(usize, usize)> = neighbours
             .iter()
             .enumerate()
             .flat_map(|(i, list)| list.iter().filter(move |&&j| j > i).map(move |&j| (i, j)))
             .collect();
-        let blocks = pairs
-            .par_iter()
-            .map(|&(i, j)| {
-                let r = cell.minimum_image(&(positions[i] - positions[j]));
-                pair_block(&r, &lattice, xi, r_c)
-            })
-            .collect();
+        let image = |&(i, j): &(usize, usize)| cell.minimum_image(&(positions[i] - positions[j]));
+        let blocks = if 2.0 * r_c <= cell.min_side() {
+            PairBlocks::OneImage(
+                pairs
+                    .par_iter()
+                    .map(|p| RealPairFt::new(&image(p), xi))
+                    .collect(),
+            )
+        } else {
+            let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
+            PairBlocks::Summed(
+                pairs
+                    .par_iter()
+                    .map(|p| pair_block(&image(p), &lattice, xi, r_c))
+                    .collect(),
+            )
+        };
         let mut rows = vec![Vec::new(); positions.len()];
         for (pair, &(i, j)) in pairs.iter().enumerate() {
             rows[i].push((j, pair));
             rows[j].push((i, pair));
         }
-        Self { blocks, rows, own }
+        Self {
+            pairs: blocks,
+            rows,
+            own,
+        }
     }
 
     /// Number of stored neighbour blocks (one per pair).
     pub fn blocks(&self) -> usize {
-        self.blocks.len()
+        match &self.pairs {
+            PairBlocks::OneImage(pairs) => pairs.len(),
+            PairBlocks::Summed(blocks) => blocks.len(),
+        }
     }
 
     /// `out += M_real f` for grand vectors of 6 entries per sphere.
     pub fn apply_add(&self, f: &[f64], out: &mut [f64]) {
+        match &self.pairs {
+            PairBlocks::OneImage(pairs) => self.apply_add_with(pairs, f, out),
+            PairBlocks::Summed(blocks) => self.apply_add_with(blocks, f, out),
+        }
+    }
+
+    fn apply_add_with(&self, blocks: &[impl PairBlock], f: &[f64], out: &mut [f64]) {
         out.par_chunks_mut(FT_DOF)
             .zip(self.rows.par_iter())
             .enumerate()
@@ -73,10 +128,7 @@ impl RealSpace {
                 add_block(&self.own, &f[i * FT_DOF..(i + 1) * FT_DOF], &mut acc);
                 for &(j, pair) in row {
                     let x = &f[j * FT_DOF..(j + 1) * FT_DOF];
-                    match j > i {
-                        true => add_block(&self.blocks[pair], x, &mut acc),
-                        false => add_block_transposed(&self.blocks[pair], x, &mut acc),
-                    }
+                    blocks[pair].add_product(x, j < i, &mut acc);
                 }
                 for (o, a) in y.iter_mut().zip(acc) {
                     *o += a;
@@ -199,33 +251,42 @@ mod tests {
         // Against every row's blocks made afresh from the minimum image of `x_i - x_j`
         // (their values are checked against the dense Ewald sum in `pme_tests`): `M_ji =
         // M_ij^T` must hold for the transposed read to be right (the `U <- T` blocks are
-        // odd in `r`, so a plain copy would be wrong).
-        let cell = PeriodicCell::cubic(12.0).unwrap();
-        let x = random_suspension(60, &cell, 0.5, 4).unwrap();
+        // odd in `r`, so a plain copy would be wrong). The cell of side 12 keeps one image
+        // per pair (`2 r_c <= L`, the direction-and-coefficients form), the one of side 10
+        // sums the images of a pair (`6 x 6` blocks).
         let (xi, r_c) = (0.5, 5.5);
-        let real = RealSpace::new(&cell, &x, xi, r_c);
-        let mut rng = Rng::new(3);
-        let f: Vec<f64> = (0..6 * x.len())
-            .map(|_| 2.0 * rng.uniform() - 1.0)
-            .collect();
-        let mut stored = vec![0.0; f.len()];
-        real.apply_add(&f, &mut stored);
-        let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
-        let lists = neighbour_lists(&cell, &x, r_c);
-        assert_eq!(real.blocks() * 2, lists.iter().map(Vec::len).sum::<usize>());
-        for (i, list) in lists.iter().enumerate() {
-            let mut acc = [0.0; FT_DOF];
-            add_block(&real.own, &f[6 * i..6 * i + 6], &mut acc);
-            for &j in list {
-                let block = pair_block(&cell.minimum_image(&(x[i] - x[j])), &lattice, xi, r_c);
-                add_block(&block, &f[6 * j..6 * j + 6], &mut acc);
-            }
-            for (k, a) in acc.iter().enumerate() {
-                let got = stored[6 * i + k];
-                assert!(
-                    (got - a).abs() < 1e-14 * a.abs().max(1.0),
-                    "{i} {k}: {got} {a}"
-                );
+        for (side, one_image) in [(12.0, true), (10.0, false)] {
+            let cell = PeriodicCell::cubic(side).unwrap();
+            let x = random_suspension(30, &cell, 0.5, 4).unwrap();
+            let real = RealSpace::new(&cell, &x, xi, r_c);
+            assert_eq!(matches!(real.pairs, PairBlocks::OneImage(_)), one_image);
+            let mut rng = Rng::new(3);
+            let f: Vec<f64> = (0..6 * x.len())
+                .map(|_| 2.0 * rng.uniform() - 1.0)
+                .collect();
+            let mut stored = vec![0.0; f.len()];
+            real.apply_add(&f, &mut stored);
+            let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
+            let lists = neighbour_lists(&cell, &x, r_c);
+            assert_eq!(real.blocks() * 2, lists.iter().map(Vec::len).sum::<usize>());
+            for (i, list) in lists.iter().enumerate() {
+                let mut acc = [0.0; FT_DOF];
+                add_block(&real.own, &f[6 * i..6 * i + 6], &mut acc);
+                for &j in list {
+                    let r = cell.minimum_image(&(x[i] - x[j]));
+                    add_block(
+                        &pair_block(&r, &lattice, xi, r_c),
+                        &f[6 * j..6 * j + 6],
+                        &mut acc,
+                    );
+                }
+                for (k, a) in acc.iter().enumerate() {
+                    let got = stored[6 * i + k];
+                    assert!(
+                        (got - a).abs() < 1e-14 * a.abs().max(1.0),
+                        "side {side}, {i} {k}: {got} {a}"
+                    );
+                }
             }
         }
     }

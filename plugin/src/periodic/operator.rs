@@ -2,9 +2,15 @@
 //! from a periodic cell list plus wave space by spectral Ewald ([`super::pme`]), `O(N log N)`
 //! per product for fixed volume fraction.
 //!
-//! The splitting parameter is chosen so that the real-space cut-off is about 2.5 mean
-//! sphere spacings `(V/N)^(1/3)` (at least `4 a`): a fixed number of neighbours (about 65
-//! at any volume fraction) keeps the real space `O(N)`, and the grid then grows as `N`.
+//! The splitting parameter is chosen so that the real-space cut-off is a fixed number of
+//! mean sphere spacings `s = (V/N)^(1/3)` (at least `4 a`): a fixed number of neighbours
+//! keeps the real space `O(N)`, and the grid then grows as `N`. The number follows from
+//! the balance of the two costs: with `xi r_c ~ sqrt(ln(1/tol))` and `k_c ~ 2 xi
+//! sqrt(ln(1/tol))` the grid holds `~ V k_c^3 ~ V ln(1/tol)^3 / r_c^3` points while the
+//! real space holds `~ N (r_c/s)^3` pairs, so the cheapest cut-off is
+//! `r_c ~ s sqrt(ln(1/tol))`: [`REAL_CUTOFF_SPACINGS`] spacings at the tolerance 1e-6
+//! (about 65 neighbours), more at tighter tolerances (2.9 at 1e-8; docs/performance.md,
+//! "Periodic cells at scale").
 
 use nalgebra::Vector3;
 
@@ -13,6 +19,10 @@ use super::parameters::{choose_parameters, real_error, EwaldParameters};
 use super::pme::{choose_grid, GridParameters, SpectralEwald};
 use super::real_space::RealSpace;
 use super::PeriodicError;
+
+/// Real-space cut-off in mean sphere spacings at the Ewald tolerance 1e-6 (scaled by
+/// `sqrt(ln(1/tol) / ln(1e6))` at other tolerances; module documentation).
+pub const REAL_CUTOFF_SPACINGS: f64 = 2.5;
 
 /// Options of the matrix-free periodic mobility.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,7 +77,8 @@ impl PeriodicOperator {
             Some(xi) => xi,
             None => {
                 let spacing = (cell.volume() / positions.len().max(1) as f64).cbrt();
-                let target = (2.5 * spacing).max(4.0).min(0.5 * cell.min_side());
+                let spacings = REAL_CUTOFF_SPACINGS * (tolerance.ln() / 1e-6f64.ln()).sqrt();
+                let target = (spacings * spacing).max(4.0).min(0.5 * cell.min_side());
                 xi_for_cutoff(&cell, target, 0.5 * tolerance)
             }
         };

@@ -14,12 +14,21 @@
 //! the rows as CSV (`n,model,bodies,box,seconds,evaluations,peak_mib,gmres_iterations`) and the fitted
 //! exponents of the time per step and of the memory; with `DIR`, also writes the CSV to
 //! `DIR/periodic_steps.csv` and the chart of both against `N` to `DIR/periodic_steps.png`.
+//!
+//! The speed against the accuracy of the Ewald tolerance (`sd-ft`):
+//! `cargo run --release -p easd --example bench_periodic_steps -- --accuracy [N1,N2,... [TOL1,TOL2,... [DIR]]]`
+//! (defaults `1000,2000,5000` and `1e-4,...,1e-8`): per size and tolerance, the largest
+//! error of the body velocities at the start of the step against those at Ewald 1e-10, and
+//! the wall time and GMRES iterations of one RK4 step (in this process); a Markdown table,
+//! the rows as CSV and, with `DIR`, `DIR/periodic_tolerance.{csv,png}`.
 
 mod common;
 
 use common::{child_numbers, peak_memory_mib, scaling_exponent, sizes};
 
-use easd::dynamics::{advance, AdvanceOptions, Body, BodyCoupling, Integrator, Scene};
+use easd::dynamics::{
+    advance, AdvanceOptions, AdvanceReport, Body, BodyCoupling, Integrator, Scene, Twist,
+};
 use easd::generate::{dlca, DlcaOptions};
 use easd::periodic::PeriodicCell;
 use easd::random::Rng;
@@ -95,9 +104,9 @@ fn scene(n: usize, model: Model, ewald_tolerance: f64) -> (Scene, SdOptions) {
     (scene, sd)
 }
 
-/// One step in this process: prints `bodies box seconds evaluations peak_mib
-/// gmres_iterations`.
-fn child(n: usize, model: Model, ewald_tolerance: f64) {
+/// One RK4 step of the cell of `n` spheres: the cell's side, the number of bodies, the
+/// wall time (s) and what the step did.
+fn step(n: usize, model: Model, ewald_tolerance: f64) -> (f64, usize, f64, AdvanceReport) {
     let (mut scene, sd) = scene(n, model, ewald_tolerance);
     let side = match sd.boundary {
         Boundary::Periodic { cell, .. } => cell.sides()[0],
@@ -112,18 +121,126 @@ fn child(n: usize, model: Model, ewald_tolerance: f64) {
     };
     let start = Instant::now();
     let report = advance(&mut scene, DT, &options).expect("advance");
-    let seconds = start.elapsed().as_secs_f64();
-    println!(
-        "{} {side} {seconds} {} {} {}",
+    (
+        side,
         scene.bodies.len(),
+        start.elapsed().as_secs_f64(),
+        report,
+    )
+}
+
+/// One step in this process: prints `bodies box seconds evaluations peak_mib
+/// gmres_iterations`.
+fn child(n: usize, model: Model, ewald_tolerance: f64) {
+    let (side, bodies, seconds, report) = step(n, model, ewald_tolerance);
+    println!(
+        "{bodies} {side} {seconds} {} {} {}",
         report.evaluations,
         peak_memory_mib(),
         report.linear_iterations
     );
 }
 
+/// Entry tolerance of the reference velocities of the accuracy mode.
+const REFERENCE_TOLERANCE: f64 = 1e-10;
+
+/// The accuracy mode for one `n`: the body velocities at each Ewald tolerance against
+/// those at [`REFERENCE_TOLERANCE`] (largest difference over the bodies relative to the
+/// largest speed, translation and rotation apart), and one RK4 step at that tolerance
+/// (wall time and GMRES iterations). Returns `(tolerance, velocity error, angular error,
+/// step seconds, iterations)` per tolerance.
+fn accuracy(n: usize, model: Model, tolerances: &[f64]) -> Vec<[f64; 5]> {
+    let velocities = |tolerance: f64| {
+        let (mut scene, sd) = scene(n, model, tolerance);
+        easd::dynamics::body_velocities(&mut scene, &sd, BodyCoupling::Dense).expect("velocities")
+    };
+    let reference = velocities(REFERENCE_TOLERANCE);
+    let largest = |part: fn(&Twist) -> Vector3<f64>| {
+        reference.iter().map(|t| part(t).norm()).fold(0.0, f64::max)
+    };
+    let error = |twists: &[Twist], part: fn(&Twist) -> Vector3<f64>| {
+        let difference = twists
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (part(a) - part(b)).norm())
+            .fold(0.0, f64::max);
+        difference / largest(part)
+    };
+    tolerances
+        .iter()
+        .map(|&tolerance| {
+            let twists = velocities(tolerance);
+            let (_, _, step_seconds, report) = step(n, model, tolerance);
+            [
+                tolerance,
+                error(&twists, |t| t.v),
+                error(&twists, |t| t.w),
+                step_seconds,
+                report.linear_iterations as f64,
+            ]
+        })
+        .collect()
+}
+
+/// Prints the accuracy table of every `n` and, with `dir`, writes
+/// `periodic_tolerance.csv` and `periodic_tolerance.png` there.
+fn accuracy_study(ns: &[usize], model: Model, tolerances: &[f64], dir: Option<&String>) {
+    println!("| spheres | Ewald tolerance | body velocity error | angular velocity error | one RK4 step (s) | GMRES iterations |");
+    println!("|---|---|---|---|---|---|");
+    let mut csv = String::from(
+        "n,model,ewald_tolerance,velocity_error,angular_error,step_seconds,gmres_iterations\n",
+    );
+    let mut chart = Chart::new(
+        &format!(
+            "One RK4 step against the error of the body velocities, Ewald tolerance {:.0e} ... {:.0e}, {}",
+            tolerances[0],
+            tolerances[tolerances.len() - 1],
+            model.name()
+        ),
+        Axis::log("wall time of one RK4 step (s)"),
+        Axis::log(&format!(
+            "largest body velocity error / largest speed (against Ewald {REFERENCE_TOLERANCE:.0e})"
+        )),
+    )
+    .size(860, 560)
+    .legend(Corner::UpperRight);
+    for (k, &n) in ns.iter().enumerate() {
+        let rows = accuracy(n, model, tolerances);
+        for [tolerance, v, w, seconds, iterations] in &rows {
+            println!("| {n} | {tolerance:.0e} | {v:.1e} | {w:.1e} | {seconds:.2} | {iterations} |");
+            csv += &format!(
+                "{n},{},{tolerance:e},{v:e},{w:e},{seconds:.4},{iterations}\n",
+                model.name()
+            );
+        }
+        let points = rows.iter().map(|r| (r[3], r[1])).collect();
+        chart = chart.series(
+            Series::new(&format!("{n} spheres"), points, Mark::LinePoints)
+                .colour(PALETTE[k % PALETTE.len()]),
+        );
+    }
+    println!("\n{csv}");
+    if let Some(dir) = dir {
+        let dir = std::path::Path::new(dir);
+        std::fs::write(dir.join("periodic_tolerance.csv"), csv).expect("csv written");
+        chart
+            .save(&dir.join("periodic_tolerance.png"))
+            .expect("chart written");
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("--accuracy") {
+        let ns = sizes(args.get(1), "1000,2000,5000");
+        let tolerances: Vec<f64> = args
+            .get(2)
+            .map_or("1e-4,1e-5,1e-6,1e-7,1e-8", String::as_str)
+            .split(',')
+            .map(|t| t.parse().expect("tolerance"))
+            .collect();
+        return accuracy_study(&ns, Model::SdFt, &tolerances, args.get(3));
+    }
     if args.first().map(String::as_str) == Some("--child") {
         let n = args[1].parse().expect("n");
         let model = args[2].parse().expect("model");

@@ -322,7 +322,8 @@ pub struct BoundaryArgs {
     pub box_side: Option<String>,
     /// Largest error of a periodic far-field mobility entry (Ewald sum), relative to the
     /// isolated-sphere mobility (with --boundary periodic) [default: 1e-8,
-    /// `stokesian::DEFAULT_EWALD_TOLERANCE`].
+    /// `stokesian::DEFAULT_EWALD_TOLERANCE`]. In a settling cell of N spheres the body
+    /// velocities' relative error is about 0.04 N times it (docs/performance.md).
     #[arg(long)]
     pub ewald_tolerance: Option<f64>,
 }

@@ -5,15 +5,19 @@
 //! the same force along -y. From [`easd::stokesian::ITERATIVE_FROM_SPHERES`] spheres the
 //! engine steps the cell matrix-free (PME far field, sparse lubrication, GMRES), below it
 //! with the dense periodic solve. Each size runs in a child process, so the peak resident
-//! memory (VmHWM) it reports is its own; the time is the wall time of one `advance` by
-//! `dt` (four evaluations of the body velocities and the contact checks).
+//! memory (VmHWM) it reports is its own; the child runs one `advance` of [`STEPS`] steps of
+//! `dt` and times each step (its evaluations of the body velocities and the contact
+//! checks): the first step, whose first solve starts from zero (as every step of a host
+//! that sends one Advance per step), and the mean of the later ones, whose solves start
+//! from the earlier steps' solutions.
 //!
 //! `cargo run --release -p easd --example bench_periodic_steps [-- N1,N2,... [MODEL [EWALD [DIR]]]]`
 //! (defaults `1000,2000,5000,10000`, `sd-ft` (`rpy-ft` is the far field alone), and the
 //! engine's Ewald entry tolerance [`DEFAULT_EWALD_TOLERANCE`]). Prints a Markdown table,
-//! the rows as CSV (`n,model,bodies,box,seconds,evaluations,peak_mib,gmres_iterations`) and the fitted
-//! exponents of the time per step and of the memory; with `DIR`, also writes the CSV to
-//! `DIR/periodic_steps.csv` and the chart of both against `N` to `DIR/periodic_steps.png`.
+//! the rows as CSV (`n,model,bodies,box,seconds,evaluations,peak_mib,gmres_iterations,later_step_seconds`:
+//! `seconds` the first step, evaluations and iterations of the whole run) and the fitted
+//! exponents of the step times and of the memory; with `DIR`, also writes the CSV to
+//! `DIR/periodic_steps.csv` and the chart of them against `N` to `DIR/periodic_steps.png`.
 //!
 //! The speed against the accuracy of the Ewald tolerance (`sd-ft`):
 //! `cargo run --release -p easd --example bench_periodic_steps -- --accuracy [N1,N2,... [TOL1,TOL2,... [DIR]]]`
@@ -27,7 +31,7 @@ mod common;
 use common::{child_numbers, peak_memory_mib, scaling_exponent, sizes};
 
 use easd::dynamics::{
-    advance, AdvanceOptions, AdvanceReport, Body, BodyCoupling, Integrator, Scene, Twist,
+    advance_observed, AdvanceOptions, AdvanceReport, Body, BodyCoupling, Integrator, Scene, Twist,
 };
 use easd::generate::{dlca, DlcaOptions};
 use easd::periodic::PeriodicCell;
@@ -35,6 +39,7 @@ use easd::random::Rng;
 use easd::render::chart::{Axis, Chart, Corner, Mark, Series, PALETTE};
 use easd::stokesian::{Boundary, Model, SdOptions, DEFAULT_EWALD_TOLERANCE};
 use nalgebra::{UnitQuaternion, Vector3};
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 /// Monomer volume fraction of the cell.
@@ -104,9 +109,18 @@ fn scene(n: usize, model: Model, ewald_tolerance: f64) -> (Scene, SdOptions) {
     (scene, sd)
 }
 
-/// One RK4 step of the cell of `n` spheres: the cell's side, the number of bodies, the
-/// wall time (s) and what the step did.
-fn step(n: usize, model: Model, ewald_tolerance: f64) -> (f64, usize, f64, AdvanceReport) {
+/// RK4 steps in a run of the cell of [`STEPS`] steps: the first starts every GMRES solve
+/// from zero or from its own stages, the later ones from the earlier steps' solutions.
+const STEPS: usize = 3;
+
+/// `steps` RK4 steps of the cell of `n` spheres in one `advance`: the cell's side, the
+/// number of bodies, the wall time of each step (s) and what the run did.
+fn run(
+    n: usize,
+    model: Model,
+    ewald_tolerance: f64,
+    steps: usize,
+) -> (f64, usize, Vec<f64>, AdvanceReport) {
     let (mut scene, sd) = scene(n, model, ewald_tolerance);
     let side = match sd.boundary {
         Boundary::Periodic { cell, .. } => cell.sides()[0],
@@ -119,22 +133,26 @@ fn step(n: usize, model: Model, ewald_tolerance: f64) -> (f64, usize, f64, Advan
         coupling: BodyCoupling::Dense,
         ..AdvanceOptions::default()
     };
-    let start = Instant::now();
-    let report = advance(&mut scene, DT, &options).expect("advance");
-    (
-        side,
-        scene.bodies.len(),
-        start.elapsed().as_secs_f64(),
-        report,
-    )
+    let mut times = Vec::with_capacity(steps);
+    let mut last = Instant::now();
+    let report = advance_observed(&mut scene, steps as f64 * DT, &options, |_, _| {
+        times.push(last.elapsed().as_secs_f64());
+        last = Instant::now();
+        ControlFlow::Continue(())
+    })
+    .expect("advance");
+    (side, scene.bodies.len(), times, report)
 }
 
-/// One step in this process: prints `bodies box seconds evaluations peak_mib
-/// gmres_iterations`.
+/// One run of [`STEPS`] steps in this process: prints `bodies box first_step_seconds
+/// evaluations peak_mib gmres_iterations later_step_seconds` (evaluations and iterations of
+/// the whole run; the later steps' mean time).
 fn child(n: usize, model: Model, ewald_tolerance: f64) {
-    let (side, bodies, seconds, report) = step(n, model, ewald_tolerance);
+    let (side, bodies, times, report) = run(n, model, ewald_tolerance, STEPS);
+    let later = times[1..].iter().sum::<f64>() / (times.len() - 1) as f64;
     println!(
-        "{bodies} {side} {seconds} {} {} {}",
+        "{bodies} {side} {} {} {} {} {later}",
+        times[0],
         report.evaluations,
         peak_memory_mib(),
         report.linear_iterations
@@ -170,7 +188,8 @@ fn accuracy(n: usize, model: Model, tolerances: &[f64]) -> Vec<[f64; 5]> {
         .iter()
         .map(|&tolerance| {
             let twists = velocities(tolerance);
-            let (_, _, step_seconds, report) = step(n, model, tolerance);
+            let (_, _, times, report) = run(n, model, tolerance, 1);
+            let step_seconds = times[0];
             [
                 tolerance,
                 error(&twists, |t| t.v),
@@ -255,41 +274,47 @@ fn main() {
     let tolerance: f64 = args
         .get(2)
         .map_or(DEFAULT_EWALD_TOLERANCE, |t| t.parse().expect("tolerance"));
-    println!("| spheres | bodies | box (a) | one RK4 step (s) | evaluations | GMRES iterations | peak memory (MiB) |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| spheres | bodies | box (a) | first RK4 step (s) | a later step (s) | evaluations ({STEPS} steps) | GMRES iterations ({STEPS} steps) | peak memory (MiB) |");
+    println!("|---|---|---|---|---|---|---|---|");
     let mut rows = Vec::new();
     for n in ns {
-        match child_numbers(&[&n.to_string(), model.name(), &tolerance.to_string()], 6) {
+        match child_numbers(&[&n.to_string(), model.name(), &tolerance.to_string()], 7) {
             Ok(v) => {
                 println!(
-                    "| {n} | {} | {:.1} | {:.2} | {} | {} | {:.0} |",
-                    v[0], v[1], v[2], v[3], v[5], v[4]
+                    "| {n} | {} | {:.1} | {:.2} | {:.2} | {} | {} | {:.0} |",
+                    v[0], v[1], v[2], v[6], v[3], v[5], v[4]
                 );
                 rows.push((n, v));
             }
-            Err(e) => println!("| {n} | failed: {e} | | | | | |"),
+            Err(e) => println!("| {n} | failed: {e} | | | | | | |"),
         }
     }
-    let mut csv =
-        String::from("n,model,bodies,box,seconds,evaluations,peak_mib,gmres_iterations\n");
+    let mut csv = String::from(
+        "n,model,bodies,box,seconds,evaluations,peak_mib,gmres_iterations,later_step_seconds\n",
+    );
     for (n, v) in &rows {
         csv += &format!(
-            "{n},{},{},{:.3},{:.4},{},{:.0},{}\n",
+            "{n},{},{},{:.3},{:.4},{},{:.0},{},{:.4}\n",
             model.name(),
             v[0],
             v[1],
             v[2],
             v[3],
             v[4],
-            v[5]
+            v[5],
+            v[6]
         );
     }
     println!("\n{csv}");
     let series =
         |k: usize| -> Vec<(f64, f64)> { rows.iter().map(|(n, v)| (*n as f64, v[k])).collect() };
-    let (time, memory) = (series(2), series(4));
-    let (time_exponent, memory_exponent) = (scaling_exponent(&time), scaling_exponent(&memory));
-    println!("time per step ~ N^{time_exponent:.2}, peak memory ~ N^{memory_exponent:.2}");
+    let (time, later, memory) = (series(2), series(6), series(4));
+    let (time_exponent, later_exponent, memory_exponent) = (
+        scaling_exponent(&time),
+        scaling_exponent(&later),
+        scaling_exponent(&memory),
+    );
+    println!("first step ~ N^{time_exponent:.2}, a later step ~ N^{later_exponent:.2}, peak memory ~ N^{memory_exponent:.2}");
     if let Some(dir) = args.get(3) {
         let dir = std::path::Path::new(dir);
         std::fs::write(dir.join("periodic_steps.csv"), csv).expect("csv written");
@@ -301,8 +326,12 @@ fn main() {
         .size(860, 560)
         .legend(Corner::UpperLeft)
         .series(
-            Series::new(&format!("one RK4 step, s: N^{time_exponent:.2}"), time, Mark::LinePoints)
+            Series::new(&format!("first RK4 step, s: N^{time_exponent:.2}"), time, Mark::LinePoints)
                 .colour(PALETTE[0]),
+        )
+        .series(
+            Series::new(&format!("a later step of the run, s: N^{later_exponent:.2}"), later, Mark::LinePoints)
+                .colour(PALETTE[2]),
         )
         .series(
             Series::new(&format!("peak memory, MiB: N^{memory_exponent:.2}"), memory, Mark::LinePoints)

@@ -8,7 +8,7 @@
 //! the balance of the two costs: with `xi r_c ~ sqrt(ln(1/tol))` and `k_c ~ 2 xi
 //! sqrt(ln(1/tol))` the grid holds `~ V k_c^3 ~ V ln(1/tol)^3 / r_c^3` points while the
 //! real space holds `~ N (r_c/s)^3` pairs, so the cheapest cut-off is
-//! `r_c ~ s sqrt(ln(1/tol))`: [`REAL_CUTOFF_SPACINGS`] spacings at the tolerance 1e-6
+//! `r_c ~ s sqrt(ln(1/tol))`: [`REAL_CUTOFF_SPACINGS`] spacings at [`REAL_CUTOFF_TOLERANCE`]
 //! (about 65 neighbours), more at tighter tolerances (2.9 at 1e-8; docs/performance.md,
 //! "Periodic cells at scale").
 
@@ -20,9 +20,13 @@ use super::pme::{choose_grid, GridParameters, SpectralEwald};
 use super::real_space::RealSpace;
 use super::PeriodicError;
 
-/// Real-space cut-off in mean sphere spacings at the Ewald tolerance 1e-6 (scaled by
-/// `sqrt(ln(1/tol) / ln(1e6))` at other tolerances; module documentation).
+/// Real-space cut-off in mean sphere spacings at the Ewald tolerance
+/// [`REAL_CUTOFF_TOLERANCE`] (scaled by `sqrt(ln(1/tol) / ln(1/REAL_CUTOFF_TOLERANCE))` at
+/// other tolerances; module documentation).
 pub const REAL_CUTOFF_SPACINGS: f64 = 2.5;
+
+/// The Ewald tolerance at which the cut-off is [`REAL_CUTOFF_SPACINGS`] spacings.
+pub const REAL_CUTOFF_TOLERANCE: f64 = 1e-6;
 
 /// Options of the matrix-free periodic mobility.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,7 +81,8 @@ impl PeriodicOperator {
             Some(xi) => xi,
             None => {
                 let spacing = (cell.volume() / positions.len().max(1) as f64).cbrt();
-                let spacings = REAL_CUTOFF_SPACINGS * (tolerance.ln() / 1e-6f64.ln()).sqrt();
+                let spacings =
+                    REAL_CUTOFF_SPACINGS * (tolerance.ln() / REAL_CUTOFF_TOLERANCE.ln()).sqrt();
                 let target = (spacings * spacing).max(4.0).min(0.5 * cell.min_side());
                 xi_for_cutoff(&cell, target, 0.5 * tolerance)
             }

@@ -34,15 +34,16 @@ use nalgebra::{Matrix6, Vector3};
 /// residual).
 pub const ITERATIVE_FROM_SPHERES: usize = 1000;
 
-/// Relative residual of a block system that stands in for a direct solve (the coupled
-/// system at the default Ewald tolerance, [`RESIDUAL_PER_EWALD_TOLERANCE`]; the free-space
-/// reused factorisation of `reused_factorisation`).
+/// Relative residual of the free-space block system that stands in for a direct solve
+/// (`reused_factorisation`). The periodic matrix-free solve stops at
+/// [`RESIDUAL_PER_EWALD_TOLERANCE`] times its Ewald tolerance instead, the same 1e-10 at the
+/// default 1e-8.
 pub const GMRES_TOLERANCE: f64 = 1e-10;
 
 /// Relative residual of the coupled system asked of GMRES wherever the engine chooses the
 /// matrix-free solve itself ([`ITERATIVE_FROM_SPHERES`]), per unit of the Ewald entry
 /// tolerance: two decades below the far field's own error, so that the answer is the dense
-/// one to the Ewald tolerance (at the default 1e-8, [`GMRES_TOLERANCE`]), and no tighter:
+/// one to the Ewald tolerance (1e-10 at the default 1e-8), and no tighter:
 /// a looser Ewald tolerance asks for fewer iterations too.
 pub const RESIDUAL_PER_EWALD_TOLERANCE: f64 = 1e-2;
 

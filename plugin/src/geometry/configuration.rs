@@ -174,9 +174,26 @@ impl Configuration {
     }
 }
 
-/// Every pair `(i, j)`, `i < j`, of `points` closer than `cutoff`, sorted: a hash grid of
-/// cubes of side `bin >= cutoff`, each point against the 27 cubes around its own, so the
-/// work is `O(N)` for points spread at a density of a few per cube.
+/// The 13 cube offsets of one half of a cube's neighbourhood: of every pair `o, -o` of the
+/// 26 non-zero offsets, the one that comes first in lexicographic order after zero, so two
+/// neighbouring cubes meet once.
+const HALF_SHELL: [[i64; 3]; 13] = {
+    let mut offsets = [[0; 3]; 13];
+    let mut n = 0;
+    let mut code = 14; // (0, 0, 0) is code 13 of the 27 in base 3
+    while code < 27 {
+        offsets[n] = [code / 9 - 1, code / 3 % 3 - 1, code % 3 - 1];
+        n += 1;
+        code += 1;
+    }
+    offsets
+};
+
+/// Every pair `(i, j)`, `i < j`, of `points` closer than `cutoff`, sorted: a cell list of
+/// cubes of side `bin >= cutoff`. The points are sorted by cube; each occupied cube is
+/// paired with itself and with the occupied cubes among the 13 of [`HALF_SHELL`], found by
+/// binary search, so the work is `O(N log N)` for points spread at a density of a few per
+/// cube, and no hashing.
 pub(crate) fn point_pairs_within(
     points: &[Vector3<f64>],
     cutoff: f64,
@@ -186,33 +203,50 @@ pub(crate) fn point_pairs_within(
         bin >= cutoff && bin > 0.0,
         "bin {bin} below the cutoff {cutoff}"
     );
-    let key =
+    // Far-out positions saturate their cube index at i64::MAX (NaN at 0).
+    let cube =
         |p: &Vector3<f64>| -> [i64; 3] { std::array::from_fn(|k| (p[k] / bin).floor() as i64) };
-    let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
-    for (i, p) in points.iter().enumerate() {
-        grid.entry(key(p)).or_default().push(i);
+    let mut sorted: Vec<([i64; 3], usize)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (cube(p), i))
+        .collect();
+    sorted.sort_unstable();
+    // Runs of one cube: `cubes[c]` holds `sorted[starts[c]..starts[c + 1]]`.
+    let mut cubes = Vec::new();
+    let mut starts = Vec::new();
+    for (k, (key, _)) in sorted.iter().enumerate() {
+        if cubes.last() != Some(key) {
+            cubes.push(*key);
+            starts.push(k);
+        }
     }
+    starts.push(sorted.len());
+    let members = |c: usize| &sorted[starts[c]..starts[c + 1]];
     let mut pairs = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        let c = key(p);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    // Wrapping: far-out positions saturate their cell index at i64::MAX,
-                    // whose neighbour must not overflow (a panic once).
-                    let cell = [
-                        c[0].wrapping_add(dx),
-                        c[1].wrapping_add(dy),
-                        c[2].wrapping_add(dz),
-                    ];
-                    let Some(list) = grid.get(&cell) else {
-                        continue;
-                    };
-                    for &j in list {
-                        if j > i && (points[j] - p).norm() < cutoff {
-                            pairs.push((i, j));
-                        }
-                    }
+    let mut try_pair = |i: usize, j: usize| {
+        if (points[j] - points[i]).norm() < cutoff {
+            pairs.push((i.min(j), i.max(j)));
+        }
+    };
+    for (c, key) in cubes.iter().enumerate() {
+        let own = members(c);
+        for (k, &(_, i)) in own.iter().enumerate() {
+            for &(_, j) in &own[k + 1..] {
+                try_pair(i, j);
+            }
+        }
+        for offset in HALF_SHELL {
+            // Wrapping: the neighbour of a saturated index must not overflow (a panic once);
+            // a wrapped cube is paired once all the same, since `o` and `-o` are never both
+            // in the half shell.
+            let neighbour: [i64; 3] = std::array::from_fn(|k| key[k].wrapping_add(offset[k]));
+            let Ok(d) = cubes.binary_search(&neighbour) else {
+                continue;
+            };
+            for &(_, i) in own {
+                for &(_, j) in members(d) {
+                    try_pair(i, j);
                 }
             }
         }
@@ -319,5 +353,32 @@ mod tests {
             }
         }
         assert_eq!(c.pairs_within(5.0), brute);
+    }
+
+    #[test]
+    fn cell_list_matches_brute_force_at_every_density() {
+        // Points in a box of side 12 about a negative corner, from sparse (one per cube of
+        // side 3) to dense (tens per cube), searched with cubes equal to and larger than
+        // the cut-off: the half-shell search must find each pair once, in order.
+        let mut rng = crate::random::Rng::new(7);
+        for (n, cutoff, bin) in [(40, 2.5, 3.0), (400, 2.0, 2.0), (900, 1.5, 4.0)] {
+            let points: Vec<_> = (0..n)
+                .map(|_| v(12.0, 12.0, 12.0).map(|s| s * rng.uniform() - 7.0))
+                .collect();
+            let mut brute = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if (points[j] - points[i]).norm() < cutoff {
+                        brute.push((i, j));
+                    }
+                }
+            }
+            assert!(brute.len() > n / 4, "{n} points: too few pairs to test");
+            assert_eq!(
+                point_pairs_within(&points, cutoff, bin),
+                brute,
+                "{n} points"
+            );
+        }
     }
 }

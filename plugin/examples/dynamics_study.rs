@@ -452,7 +452,7 @@ fn dlca_orientations(out: &Path) -> Result<()> {
         let q = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle);
         let rotated: Vec<_> = body.iter().map(|p| q * p).collect();
         let options = easd::dynamics::SettleOptions {
-            dt: 0.1,
+            dt: Some(0.1),
             ..Default::default()
         };
         let summary = easd::dynamics::settle(&Configuration::single_body(rotated)?, &options)?;

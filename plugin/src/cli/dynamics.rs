@@ -87,7 +87,7 @@ pub(super) fn settle_command(args: &SettleArgs) -> Result<String, CliError> {
         move |t| {
             format!(
                 "settle: {n} spheres, {model}, {integrator}, dt {}: {:.1} s",
-                args.dt,
+                args.dt.map_or("auto".to_string(), |dt| dt.to_string()),
                 t.as_secs_f64()
             )
         },
@@ -260,8 +260,9 @@ fn settle_text(
         ),
     };
     format!(
-        "{n} spheres, model {model}, integrator {integrator}, {} steps, {wall_s:.3} s\n{state}\nterminal velocity [{:.6}, {:.6}, {:.6}] u0 (speed {:.6}), stationary at t = {}\norientation [w,x,y,z] = [{:.6}, {:.6}, {:.6}, {:.6}]\n{} stable state(s)\n",
+        "{n} spheres, model {model}, integrator {integrator}, {} steps{}, {wall_s:.3} s\n{state}\nterminal velocity [{:.6}, {:.6}, {:.6}] u0 (speed {:.6}), stationary at t = {}\norientation [w,x,y,z] = [{:.6}, {:.6}, {:.6}, {:.6}]\n{} stable state(s)\n",
         summary.steps,
+        summary.dt.map_or(String::new(), |dt| format!(" of {dt:.4} a/u0")),
         v.x,
         v.y,
         v.z,
@@ -362,6 +363,7 @@ fn settle_json(
             json!(terminal.map(|t| t.unresolved_fraction)),
         ),
         ("seeds", json!(terminal.map(|t| t.seeds))),
+        ("dt", json!(summary.dt)),
         ("window", json!(summary.window)),
         (
             "fixed_point_deviation",

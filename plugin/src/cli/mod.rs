@@ -157,9 +157,10 @@ pub struct ProgressArgs {
 pub struct SettleArgs {
     /// XYZ geometry file (one rigid body).
     pub file: PathBuf,
-    /// Time step in a/u0.
-    #[arg(long, default_value_t = 0.1)]
-    pub dt: f64,
+    /// Time step in a/u0 [default: the body's own, a step that turns it by at most 0.1 rad
+    /// (0.1 / (|F| ||C||_F) from its mobility), within 0.1 .. 5; 0.1 in a periodic cell].
+    #[arg(long)]
+    pub dt: Option<f64>,
     /// Largest simulated time in a/u0 [default: 1000, or 100 of the body's slowest time
     /// scales if longer].
     #[arg(long)]

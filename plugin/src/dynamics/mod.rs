@@ -59,8 +59,8 @@ pub use options::{AdvanceOptions, BodyCoupling, OnContact, DEFAULT_CONTACT_DISTA
 pub use report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 pub use scene::{Body, Scene, QUATERNION_NORM_TOLERANCE};
 pub use settling::{
-    settle, SettleError, SettleOptions, SettleSample, SettleSummary, DEFAULT_T_END,
-    MAX_DEFAULT_T_END, T_END_TIME_SCALES,
+    default_dt, settle, SettleError, SettleOptions, SettleSample, SettleSummary, DEFAULT_DT,
+    DEFAULT_T_END, MAX_DEFAULT_DT, MAX_DEFAULT_T_END, T_END_TIME_SCALES,
 };
 pub use settling_cell::{settle_in_cell, CellBody, CellSettleSummary};
 pub use stop_rule::{
@@ -70,6 +70,7 @@ pub use stop_rule::{
 pub use terminal::{
     reached_from, terminal_states, Motion, Stability, SteadyMotion, TerminalError, TerminalOptions,
     TerminalState, TerminalStates, CAPTURE_RADIUS, ISOTROPIC_COUPLING, TRANSLATING_BELOW,
+    TURN_PER_STEP,
 };
 pub use trimers::{inclination_deg, linear_trimer, TrimerScene};
 pub use velocities::body_velocities;

@@ -51,11 +51,20 @@ pub const T_END_TIME_SCALES: f64 = 100.0;
 /// `converged: false` and the time scale in the reason.
 pub const MAX_DEFAULT_T_END: f64 = 5.0e4;
 
+/// The step (`a/u0`) where none is given and the body has no orientation dynamics to take
+/// one from (a periodic cell), and the shortest default step in free space.
+pub const DEFAULT_DT: f64 = 0.1;
+
+/// The longest default step, `a/u0`: [`FALLBACK_WINDOW`] in [`MIN_WINDOW_STEPS`] steps
+/// (a body that barely turns).
+pub const MAX_DEFAULT_DT: f64 = FALLBACK_WINDOW / MIN_WINDOW_STEPS;
+
 /// What a settling run needs besides the geometry.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SettleOptions {
-    /// Time step in `a/u0` (`u0`: settling speed of one sphere).
-    pub dt: f64,
+    /// Time step in `a/u0` (`u0`: settling speed of one sphere); `None`: the body's own
+    /// ([`default_dt`]).
+    pub dt: Option<f64>,
     /// Largest simulated time in `a/u0` (`None`: [`DEFAULT_T_END`]).
     pub t_end: Option<f64>,
     /// The integrator.
@@ -83,7 +92,7 @@ pub struct SettleOptions {
 impl Default for SettleOptions {
     fn default() -> Self {
         Self {
-            dt: 0.1,
+            dt: None,
             t_end: None,
             integrator: Integrator::Rk4,
             gravity: -Vector3::y(),
@@ -137,6 +146,8 @@ pub struct SettleSummary {
     pub terminal: Option<TerminalStates>,
     /// The state of `terminal` this start reached.
     pub reached: Option<usize>,
+    /// The step used, `a/u0` (when integrating).
+    pub dt: Option<f64>,
     /// The stop window used, `a/u0` (when integrating).
     pub window: Option<f64>,
     /// Largest relative difference between the trajectory's end and the reached state
@@ -182,14 +193,14 @@ pub enum SettleError {
 
 pub(super) fn check_options(o: &SettleOptions) -> Result<Vector3<f64>, SettleError> {
     let bad = |what: String| Err(SettleError::Options(what));
-    if !(o.dt.is_finite() && o.dt > 0.0) {
-        return bad(format!("dt must be finite and > 0, got {}", o.dt));
+    if let Some(dt) = o.dt.filter(|dt| !(dt.is_finite() && *dt > 0.0)) {
+        return bad(format!("dt must be finite and > 0, got {dt}"));
     }
-    if let Some(t_end) = o.t_end.filter(|t| !(t.is_finite() && *t >= o.dt)) {
-        return bad(format!(
-            "need dt <= t_end, both finite (dt = {}, t_end = {t_end})",
-            o.dt
-        ));
+    if let Some(t_end) = o.t_end.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return bad(format!("t_end must be finite and > 0, got {t_end}"));
+    }
+    if let (Some(dt), Some(t_end)) = (o.dt, o.t_end.filter(|t| *t < o.dt.unwrap_or(0.0))) {
+        return bad(format!("need dt <= t_end (dt = {dt}, t_end = {t_end})"));
     }
     if let Some(w) = o.window_time.filter(|w| !(w.is_finite() && *w > 0.0)) {
         return bad(format!("window time must be finite and > 0, got {w}"));
@@ -236,6 +247,7 @@ pub fn settle(
         .as_ref()
         .and_then(TerminalStates::slowest_time_scale);
     let t_end = o.t_end.unwrap_or_else(|| default_t_end(time_scale));
+    let dt = o.dt.unwrap_or_else(|| default_dt(terminal.as_ref(), t_end));
     if !o.integrate {
         let (Some(analysis), Some(cache)) = (terminal, &scene.rung1) else {
             return Err(SettleError::Options(
@@ -244,16 +256,17 @@ pub fn settle(
         };
         return Ok(fixed_point_summary(analysis, &cache.mobility, &force, &g));
     }
-    let window = stop_window(o, time_scale);
+    let window = stop_window(o, dt, time_scale);
     let template = scene.clone();
-    let (samples, t_stationary) = integrate(&mut scene, o, t_end, window, size)?;
+    let (samples, t_stationary) = integrate(&mut scene, o, dt, t_end, window, size)?;
     let confirmations = match &terminal {
         Some(analysis) if !analysis.every_orientation_steady => {
-            confirm(&template, analysis, o, t_end, window, size)?
+            confirm(&template, analysis, o, dt, t_end, window, size)?
         }
         _ => Vec::new(),
     };
     let run = StepRun {
+        dt,
         t_end,
         window,
         time_scale,
@@ -296,12 +309,25 @@ fn default_t_end(time_scale: Option<f64>) -> f64 {
     })
 }
 
+/// The step where none is given: the body's own ([`TerminalStates::step`], a tenth of a
+/// radian at its fastest turning) within `[DEFAULT_DT, MAX_DEFAULT_DT]`, [`DEFAULT_DT`]
+/// without an analysis (a periodic cell); at most a [`MIN_WINDOW_STEPS`]th of `t_end`. The
+/// stop rule does not depend on the step (module doc) and the reported state of a
+/// converged run is the analysis' own, so the step only has to resolve the path to it: a
+/// body that turns slowly (a large aggregate, a slow helix) needs far fewer steps than
+/// [`DEFAULT_DT`] would take.
+pub fn default_dt(terminal: Option<&TerminalStates>, t_end: f64) -> f64 {
+    terminal
+        .map_or(DEFAULT_DT, |t| t.step().clamp(DEFAULT_DT, MAX_DEFAULT_DT))
+        .min(t_end / MIN_WINDOW_STEPS)
+}
+
 /// The stop window: `window_time`, else [`RELAXATION_WINDOWS`] slowest time scales
-/// ([`FALLBACK_WINDOW`] without an analysis), at least [`MIN_WINDOW_STEPS`] steps.
-fn stop_window(o: &SettleOptions, time_scale: Option<f64>) -> f64 {
+/// ([`FALLBACK_WINDOW`] without an analysis), at least [`MIN_WINDOW_STEPS`] steps of `dt`.
+fn stop_window(o: &SettleOptions, dt: f64, time_scale: Option<f64>) -> f64 {
     o.window_time
         .unwrap_or(time_scale.map_or(FALLBACK_WINDOW, |t| RELAXATION_WINDOWS * t))
-        .max(MIN_WINDOW_STEPS * o.dt)
+        .max(MIN_WINDOW_STEPS * dt)
 }
 
 /// The summary of a stepped run without a terminal-state analysis (a periodic cell):
@@ -321,6 +347,7 @@ fn stationary_summary(run: StepRun, g: &Vector3<f64>) -> SettleSummary {
         orientation: last.orientation,
         terminal: None,
         reached: None,
+        dt: Some(run.dt),
         window: Some(window),
         fixed_point_deviation: None,
         confirmations: Vec::new(),
@@ -330,8 +357,10 @@ fn stationary_summary(run: StepRun, g: &Vector3<f64>) -> SettleSummary {
     }
 }
 
-/// What the time-stepping part of [`settle`] produced, with the horizons it ran under.
+/// What the time-stepping part of [`settle`] produced, with the step and horizons it ran
+/// under.
 struct StepRun {
+    dt: f64,
     t_end: f64,
     window: f64,
     time_scale: Option<f64>,
@@ -360,6 +389,7 @@ fn fixed_point_summary(
         orientation: shown.orientation,
         terminal: Some(analysis),
         reached,
+        dt: None,
         window: None,
         fixed_point_deviation: None,
         confirmations: Vec::new(),
@@ -416,6 +446,7 @@ fn confirmed_summary(
         orientation,
         terminal: Some(analysis),
         reached,
+        dt: Some(run.dt),
         window: Some(run.window),
         fixed_point_deviation: Some(deviation),
         confirmations,
@@ -433,7 +464,7 @@ mod tests {
 
     fn options() -> SettleOptions {
         SettleOptions {
-            dt: 0.2,
+            dt: Some(0.2),
             ..SettleOptions::default()
         }
     }
@@ -477,7 +508,7 @@ mod tests {
         let config = rotated(&l, &UnitQuaternion::from_euler_angles(0.3, 0.2, 0.1));
         let run = |dt: f64| {
             let o = SettleOptions {
-                dt,
+                dt: Some(dt),
                 integrator: Integrator::Ab4,
                 ..SettleOptions::default()
             };
@@ -590,6 +621,51 @@ mod tests {
     }
 
     #[test]
+    fn the_default_step_is_the_bodys_own_and_changes_no_answer() {
+        // A chiral helix and a generated aggregate, each settled with the default step
+        // and with the old fixed 0.1 a/u0. The default is the body's own step within
+        // [DEFAULT_DT, MAX_DEFAULT_DT] (larger than 0.1 for both, so the runs differ), the
+        // body turns by at most TURN_PER_STEP in any of its steps (|W| <= |F| ||C||_F), and
+        // both runs converge onto the same state, confirmed, with the same closed-form
+        // motion (speed and rotation rate to 1e-12: the state is the analysis' own).
+        use crate::dynamics::TURN_PER_STEP;
+        use crate::generate::tunable;
+        let bodies = [sphere_helix(6), tunable(24, 2.2, 1.3, 5).unwrap()];
+        for (b, body) in bodies.into_iter().enumerate() {
+            let config = Configuration::single_body(body).unwrap();
+            let own = settle(&config, &SettleOptions::default()).unwrap();
+            let fixed = SettleOptions {
+                dt: Some(DEFAULT_DT),
+                ..SettleOptions::default()
+            };
+            let old = settle(&config, &fixed).unwrap();
+            let analysis = own.terminal.as_ref().unwrap();
+            let dt = own.dt.unwrap();
+            assert_eq!(
+                dt,
+                analysis.step().clamp(DEFAULT_DT, MAX_DEFAULT_DT),
+                "body {b}"
+            );
+            assert!(dt > 2.0 * DEFAULT_DT, "body {b}: step {dt}");
+            let widest = own
+                .samples
+                .iter()
+                .map(|s| s.angular_velocity.norm() * dt)
+                .fold(0.0, f64::max);
+            assert!(widest <= TURN_PER_STEP, "body {b}: {widest} rad in a step");
+            for s in [&own, &old] {
+                assert!(s.converged, "body {b}: {:?}", s.reason);
+                assert!(s.confirmations.iter().all(|c| c.confirmed), "body {b}");
+            }
+            assert_eq!(own.reached, old.reached, "body {b}");
+            let (m, m0) = (&own.motion, &old.motion);
+            assert!((m.terminal_speed / m0.terminal_speed - 1.0).abs() < 1e-12);
+            assert!((m.rotation_rate - m0.rotation_rate).abs() < 1e-12 * m0.terminal_speed);
+            assert!(own.steps < old.steps / 2, "body {b}: {} steps", own.steps);
+        }
+    }
+
+    #[test]
     fn a_doublet_settles_broadside_at_the_exact_speed() {
         // No coupling of rotation and translation for a doublet (C = 0: every orientation
         // is steady): broadside it falls at V = 2 / (2 (Y^A_11 + Y^A_12)) without turning
@@ -601,6 +677,13 @@ mod tests {
         assert!(summary.converged, "{:?}", summary.reason);
         assert_eq!(summary.motion.motion, Motion::Translating);
         assert!(summary.terminal.as_ref().unwrap().every_orientation_steady);
+        // C = 0: no turning to resolve, so the default step is the longest (at most a
+        // tenth of the horizon); without an analysis (a periodic cell) it is DEFAULT_DT.
+        let t_end = DEFAULT_T_END;
+        let analysis = summary.terminal.as_ref().unwrap();
+        assert_eq!(default_dt(Some(analysis), t_end), MAX_DEFAULT_DT);
+        assert_eq!(default_dt(Some(analysis), 20.0), 2.0);
+        assert_eq!(default_dt(None, t_end), DEFAULT_DT);
         assert!(
             (summary.motion.terminal_speed / want - 1.0).abs() < 1e-6,
             "{} vs {want}",
@@ -713,7 +796,7 @@ mod tests {
         chain[2].y = 1e-4;
         chain[4].z = 2e-4;
         let o = SettleOptions {
-            dt: 1.0,
+            dt: Some(1.0),
             ..options()
         };
         let s = settle(&Configuration::single_body(chain).unwrap(), &o).unwrap();
@@ -728,7 +811,7 @@ mod tests {
         let one = Configuration::single_body(vec![Vector3::zeros()]).unwrap();
         for bad in [
             SettleOptions {
-                dt: -1.0,
+                dt: Some(-1.0),
                 ..options()
             },
             SettleOptions {

@@ -24,7 +24,7 @@ use super::lie::Twist;
 use super::options::{AdvanceOptions, BodyCoupling, OnContact};
 use super::report::ContactEvent;
 use super::scene::Scene;
-use super::settling::{SettleError, SettleOptions, DEFAULT_T_END};
+use super::settling::{default_dt, SettleError, SettleOptions, DEFAULT_T_END};
 use super::stop_rule::{FALLBACK_WINDOW, MIN_WINDOW_STEPS};
 use crate::geometry::Configuration;
 use crate::periodic::PeriodicCell;
@@ -121,12 +121,12 @@ fn cell_of(o: &SettleOptions) -> Result<PeriodicCell, SettleError> {
     Ok(cell)
 }
 
-/// How a settling run in a cell steps: the options' integrator, step and SD options, dense
-/// coupling, every contact merged (sticking probability 1).
-fn cell_advance_options(o: &SettleOptions) -> AdvanceOptions {
+/// How a settling run in a cell steps: the options' integrator and SD options, the step
+/// `dt`, dense coupling, every contact merged (sticking probability 1).
+fn cell_advance_options(o: &SettleOptions, dt: f64) -> AdvanceOptions {
     AdvanceOptions {
         integrator: o.integrator,
-        dt: o.dt,
+        dt,
         sd: o.sd,
         coupling: BodyCoupling::Dense,
         on_contact: OnContact::Merge {
@@ -192,10 +192,11 @@ pub fn settle_in_cell(
     let mut scene = Scene::from_configuration_in_cell(config, &cell)?;
     scene.force_per_sphere = g;
     let t_end = o.t_end.unwrap_or(DEFAULT_T_END);
+    let dt = o.dt.unwrap_or_else(|| default_dt(None, t_end));
     let window = o
         .window_time
         .unwrap_or(FALLBACK_WINDOW)
-        .max(MIN_WINDOW_STEPS * o.dt);
+        .max(MIN_WINDOW_STEPS * dt);
     let size = scene
         .bodies
         .iter()
@@ -205,12 +206,12 @@ pub fn settle_in_cell(
     let mut samples = vec![sample(&scene, &first)];
     let mut last_twists = first;
     let mut t_stationary = None;
-    let steps = (t_end / o.dt).round();
+    let steps = (t_end / dt).round();
     let start = scene.time;
     let report = advance_observed(
         &mut scene,
-        steps * o.dt,
-        &cell_advance_options(o),
+        steps * dt,
+        &cell_advance_options(o, dt),
         |scene, twists| {
             samples.push(sample(scene, twists));
             last_twists.clear();
@@ -269,7 +270,7 @@ mod tests {
             ..SdOptions::default()
         };
         let o = SettleOptions {
-            dt: 0.5,
+            dt: Some(0.5),
             t_end: Some(100.0),
             window_time: Some(5.0),
             sd,

@@ -66,6 +66,7 @@ pub(super) fn confirm(
     template: &Scene,
     analysis: &TerminalStates,
     o: &SettleOptions,
+    dt: f64,
     t_end: f64,
     window: f64,
     size: f64,
@@ -82,7 +83,7 @@ pub(super) fn confirm(
             let mut scene = template.clone();
             scene.bodies[0].orientation =
                 state.orientation * UnitQuaternion::from_scaled_axis(axis * CONFIRMATION_TILT);
-            let (samples, t_stationary) = integrate(&mut scene, o, t_end, window, size)?;
+            let (samples, t_stationary) = integrate(&mut scene, o, dt, t_end, window, size)?;
             let last = samples.last().expect("at least the initial sample");
             let deviation = deviation_from(last, state, size);
             let n_end = last.orientation.inverse() * o.gravity.normalize();
@@ -98,11 +99,12 @@ pub(super) fn confirm(
         .collect()
 }
 
-/// Steps `scene` until the stop rule (module doc) holds or `t_end`; the samples and the
-/// stop time.
+/// Steps `scene` by `dt` until the stop rule (module doc) holds or `t_end`; the samples
+/// and the stop time.
 pub(super) fn integrate(
     scene: &mut Scene,
     o: &SettleOptions,
+    dt: f64,
     t_end: f64,
     window: f64,
     size: f64,
@@ -119,7 +121,7 @@ pub(super) fn integrate(
     let mut t_stationary = None;
     let advance_options = AdvanceOptions {
         integrator: o.integrator,
-        dt: o.dt,
+        dt,
         sd: o.sd,
         tolerance: o.step_tolerance,
         ..AdvanceOptions::default()
@@ -139,8 +141,8 @@ pub(super) fn integrate(
                 (v - v_now).norm() <= bound && (w - w_now).norm() * size <= bound
             })
     };
-    let steps = (t_end / o.dt).round();
-    advance_observed(scene, steps * o.dt, &advance_options, |scene, twists| {
+    let steps = (t_end / dt).round();
+    advance_observed(scene, steps * dt, &advance_options, |scene, twists| {
         samples.push(sample(scene, &twists[0]));
         if stationary(&samples) {
             t_stationary = Some(scene.time);

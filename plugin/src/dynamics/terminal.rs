@@ -60,7 +60,7 @@
 //! # Basins
 //! Which stable state a start reaches is decided by integrating (1) itself, which costs a
 //! 3x3 product an evaluation: from a Fibonacci lattice of starts on the sphere (classical
-//! RK4 with step `0.1 / (|F| ||C||_F)`, renormalised), each start is attributed to the
+//! RK4 with step [`TerminalStates::step`], renormalised), each start is attributed to the
 //! stable state it comes within [`CAPTURE_RADIUS`] of; starts that reach none within the
 //! horizon (a limit cycle, a slow saddle passage) are counted as unresolved.
 
@@ -79,6 +79,10 @@ pub const ISOTROPIC_COUPLING: f64 = 1e-9;
 
 /// A steady state with `|W_b| l` below this fraction of `|V_b|` is translating.
 pub const TRANSLATING_BELOW: f64 = 1e-8;
+
+/// The rotation of one step of the orientation dynamics at the body's fastest turning,
+/// rad: [`TerminalStates::step`].
+pub const TURN_PER_STEP: f64 = 0.1;
 
 /// What a steady state does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -223,9 +227,19 @@ pub struct TerminalStates {
     pub unresolved_fraction: f64,
     /// Number of seeded starts.
     pub seeds: usize,
+    /// `|F| ||C||_F`, u0/a: a bound on the body's angular speed `|W_b| = |F| |C n|` in any
+    /// orientation.
+    pub turning_rate: f64,
 }
 
 impl TerminalStates {
+    /// The step (`a/u0`) that turns the body by at most [`TURN_PER_STEP`] in any
+    /// orientation, `TURN_PER_STEP / (|F| ||C||_F)`: the basins' RK4 step, and the
+    /// settling trajectory's default ([`super::settle`]); infinite when `C = 0`.
+    pub fn step(&self) -> f64 {
+        TURN_PER_STEP / self.turning_rate
+    }
+
     /// The stable states (largest basin first); with every orientation steady, the start.
     pub fn stable(&self) -> impl Iterator<Item = &TerminalState> {
         self.stable_indices().map(|k| &self.states[k])
@@ -343,10 +357,12 @@ pub fn terminal_states(
             every_orientation_steady: true,
             unresolved_fraction: 0.0,
             seeds: options.seeds,
+            turning_rate: strength * c.norm(),
         });
     }
     let mut states = body.steady_states()?;
     let unresolved = basins(&c, strength, &mut states, options.seeds);
+    let turning_rate = strength * c.norm();
     states.sort_by(|x, y| {
         let key = |s: &TerminalState| (s.stability != Stability::Stable, -s.basin_fraction);
         key(x).partial_cmp(&key(y)).expect("finite fractions")
@@ -356,6 +372,7 @@ pub fn terminal_states(
         every_orientation_steady: false,
         unresolved_fraction: unresolved,
         seeds: options.seeds,
+        turning_rate,
     })
 }
 
@@ -626,11 +643,12 @@ fn reach(
     None
 }
 
-/// The RK4 step and step budget for integrating (1) towards the states: [`HORIZON`]
-/// slowest time scales (or `1 / (|F| ||C||_F)` if longer), at most [`MAX_BASIN_STEPS`].
+/// The RK4 step and step budget for integrating (1) towards the states: the step
+/// [`TerminalStates::step`], for [`HORIZON`] slowest time scales (or `1 / (|F| ||C||_F)` if
+/// longer), at most [`MAX_BASIN_STEPS`].
 fn basin_steps(c: &Matrix3<f64>, strength: f64, states: &[TerminalState]) -> (f64, usize) {
     let rate = strength * c.norm();
-    let h = 0.1 / rate;
+    let h = TURN_PER_STEP / rate;
     let slowest = states
         .iter()
         .flat_map(|s| s.eigenvalues.iter())

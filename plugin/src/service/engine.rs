@@ -13,7 +13,7 @@ use super::body_cache::BodyCache;
 use super::scene_loads::{
     external_loads, iterative_error, map_geometry_error, model_for, per_body, sd_error,
 };
-use crate::dynamics::{settle, SettleOptions};
+use crate::dynamics::{settle, SettleOptions, DEFAULT_DT, MIN_WINDOW_STEPS};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
 use crate::periodic::PeriodicCell;
@@ -567,13 +567,17 @@ fn settle_body(
         ..SettleOptions::default()
     };
     if scene.step.dt > 0.0 {
-        options.dt = scene.step.dt * strength;
+        options.dt = Some(scene.step.dt * strength);
     }
     if scene.step.duration > 0.0 {
         options.t_end = Some(scene.step.duration * strength);
     }
     let t_end = options.t_end.unwrap_or(crate::dynamics::MAX_DEFAULT_T_END);
-    Watch::check_plan(t_end / strength, options.dt / strength)?;
+    // A default step is at least DEFAULT_DT or a tenth of t_end: no more steps than this.
+    let shortest = options
+        .dt
+        .unwrap_or(DEFAULT_DT.min(t_end / MIN_WINDOW_STEPS));
+    Watch::check_plan(t_end / strength, shortest / strength)?;
     let id = scene.body_ids[b];
     let summary = settle(&body, &options)
         .map_err(|e| ProtocolError::new(ErrorCode::ModelFailure, format!("body {id}: {e}")))?;

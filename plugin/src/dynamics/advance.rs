@@ -33,7 +33,7 @@
 //! the scene stays at the last accepted state (see [`DynamicsError`]).
 
 use super::cell::{cell_of, check_scene, merged_length, wrap_scene};
-use super::contacts::{PairGap, Snapshot};
+use super::contacts::{may_close_within, PairGap, Snapshot};
 use super::history::History;
 use super::integrators::Integrator;
 use super::lie::{Pose, Twist};
@@ -337,9 +337,23 @@ impl Run<'_> {
             }
             Trial::Contact(..) | Trial::Crossed => 1.0,
             Trial::Clear(step, end) => {
-                // Between the ends: the Hermite interpolant of every sphere's path.
+                // Between the ends: the Hermite interpolant of every sphere's path, where
+                // some bodies may come that close on it.
                 let radii = radii(scene);
-                let s0 = self.snapshot(scene, &poses(scene));
+                let p0 = poses(scene);
+                let centres = |p: &[Pose]| p.iter().map(|p| p.x).collect::<Vec<_>>();
+                if !may_close_within(
+                    &centres(&p0),
+                    &centres(&step.poses),
+                    (f0, &end),
+                    h,
+                    &radii,
+                    self.o.contact_distance,
+                    self.cell.as_ref(),
+                ) {
+                    return Ok(Some((step, end, 1.0)));
+                }
+                let s0 = self.snapshot(scene, &p0);
                 let s1 = self.snapshot(scene, &step.poses);
                 let dip = INTERIOR.iter().copied().find(|&theta| {
                     let mid = Snapshot::hermite(&s0, &s1, (f0, &end), h, theta);

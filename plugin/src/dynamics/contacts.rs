@@ -182,29 +182,7 @@ impl Snapshot {
 
     /// The body pairs `(a, b)`, `a < b`, ascending, that [`Self::pair_gaps`] tries.
     fn candidates(&self, radii: &[f64], within: f64) -> Vec<(usize, usize)> {
-        let n = self.centres.len();
-        let reach = 2.0 * radii.iter().fold(0.0, |m: f64, &r| m.max(r)) + within;
-        if !reach.is_finite() {
-            return (0..n)
-                .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
-                .collect();
-        }
-        match &self.cell {
-            None => point_pairs_within(&self.centres, reach, reach.max(1.0)),
-            Some(cell) => {
-                let mut pairs: Vec<(usize, usize)> = neighbour_lists(cell, &self.centres, reach)
-                    .into_iter()
-                    .enumerate()
-                    .flat_map(|(a, list)| {
-                        list.into_iter()
-                            .filter(move |&b| b > a)
-                            .map(move |b| (a, b))
-                    })
-                    .collect();
-                pairs.sort_unstable();
-                pairs
-            }
-        }
+        candidate_pairs(&self.centres, self.cell.as_ref(), radii, within)
     }
 
     /// The closest body pair among those `keep` accepts, over every pair: the search
@@ -242,6 +220,76 @@ impl Snapshot {
             within *= 4.0;
         }
     }
+}
+
+/// The body pairs `(a, b)`, `a < b`, ascending, whose reference points `centres` are closer
+/// than `2 max(radii) + within` (in a cell by minimum image): a cell list, every pair when
+/// that reach is infinite.
+fn candidate_pairs(
+    centres: &[Vector3<f64>],
+    cell: Option<&PeriodicCell>,
+    radii: &[f64],
+    within: f64,
+) -> Vec<(usize, usize)> {
+    let n = centres.len();
+    let reach = 2.0 * radii.iter().fold(0.0, |m: f64, &r| m.max(r)) + within;
+    if !reach.is_finite() {
+        return (0..n)
+            .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+            .collect();
+    }
+    match cell {
+        None => point_pairs_within(centres, reach, reach.max(1.0)),
+        Some(cell) => {
+            let mut pairs: Vec<(usize, usize)> = neighbour_lists(cell, centres, reach)
+                .into_iter()
+                .enumerate()
+                .flat_map(|(a, list)| {
+                    list.into_iter()
+                        .filter(move |&b| b > a)
+                        .map(move |b| (a, b))
+                })
+                .collect();
+            pairs.sort_unstable();
+            pairs
+        }
+    }
+}
+
+/// Whether two bodies may come within `within` of each other during a step of `h` from the
+/// reference points `start` to `end`, moving with `twists` at its ends, along the paths of
+/// [`Snapshot::hermite`]. Body `b`'s interpolated point stays within
+/// `travel_b = |x_b(1) - x_b(0)| + (4/27) h (|V_b(0)| + |V_b(1)|)` of its start (the
+/// interpolant minus `x_b(0)` is `h01 (x_b(1) - x_b(0)) + h10 h V_b(0) + h11 h V_b(1)`, with
+/// `|h01| <= 1` and `|h10|, |h11| <= 4/27` on `[0, 1]`), so when `false` no pair passes the
+/// bounding-sphere test of [`Snapshot::pair_gaps`] at any point of the step: every
+/// interpolated snapshot is clear. In a cell the distance is the minimum image (a distance
+/// on the torus, so the same bound holds).
+pub(crate) fn may_close_within(
+    start: &[Vector3<f64>],
+    end: &[Vector3<f64>],
+    twists: (&[Twist], &[Twist]),
+    h: f64,
+    radii: &[f64],
+    within: f64,
+    cell: Option<&PeriodicCell>,
+) -> bool {
+    let grown: Vec<f64> = (0..start.len())
+        .map(|b| {
+            let travel = (end[b] - start[b]).norm()
+                + 4.0 / 27.0 * h * (twists.0[b].v.norm() + twists.1[b].v.norm());
+            radii[b] + travel
+        })
+        .collect();
+    candidate_pairs(start, cell, &grown, within)
+        .into_iter()
+        .any(|(a, b)| {
+            let d = start[b] - start[a];
+            let d = cell.map_or(d, |c| c.minimum_image(&d));
+            // A NaN travel counts as possibly close.
+            let gap = d.norm() - grown[a] - grown[b];
+            gap.is_nan() || gap <= within
+        })
 }
 
 #[cfg(test)]
@@ -284,6 +332,80 @@ mod tests {
         assert_eq!(gaps.len(), 1);
         assert!((gaps[0].gap - want).abs() < 1e-14, "{:?}", gaps[0]);
         assert!(mid.pair_gaps(&[3.0, 3.0], -10.0).is_empty());
+    }
+
+    #[test]
+    fn a_step_said_clear_has_no_pair_within_reach_anywhere_on_its_path() {
+        // Six random trimers with random twists over steps of random length, in free
+        // space and in a cell. On a fine grid of the step's Hermite path, the smallest
+        // bounding-sphere gap of any pair is g_min; at a distance just above it some
+        // interpolated snapshot has a pair within reach, so may_close_within must not say
+        // the step is clear. Counted: the steps where the start alone is clear at that
+        // distance (a bound without the travel would fail those), and the steps the bound
+        // does call clear at a distance of 3 a below g_min.
+        let mut rng = crate::random::Rng::new(5);
+        let offsets = [
+            Vector3::zeros(),
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(2.0, 2.0, 0.0),
+        ];
+        let o: Vec<&[Vector3<f64>]> = vec![&offsets; 6];
+        let radii = vec![1.0 + 8f64.sqrt(); 6];
+        let twist = |rng: &mut crate::random::Rng| Twist {
+            v: rng.unit_vector() * 4.0 * rng.uniform(),
+            w: rng.unit_vector() * 0.5 * rng.uniform(),
+        };
+        let (mut moved, mut clear) = (0, 0);
+        for trial in 0..60 {
+            let cell = (trial % 2 == 1).then(|| PeriodicCell::cubic(40.0).unwrap());
+            let p0: Vec<Pose> = (0..6)
+                .map(|_| Pose {
+                    x: Vector3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 40.0,
+                    q: UnitQuaternion::from_scaled_axis(rng.unit_vector() * rng.uniform()),
+                })
+                .collect();
+            let k0: Vec<Twist> = (0..6).map(|_| twist(&mut rng)).collect();
+            let k1: Vec<Twist> = (0..6).map(|_| twist(&mut rng)).collect();
+            let h = 2.0 * rng.uniform();
+            let p1: Vec<Pose> = p0
+                .iter()
+                .zip(&k0)
+                .map(|(p, k)| Pose {
+                    x: p.x + (k.v + k1[0].v) * (0.5 * h),
+                    q: UnitQuaternion::from_scaled_axis(k.w * h) * p.q,
+                })
+                .collect();
+            let (s0, s1) = (Snapshot::at(&o, &p0, cell), Snapshot::at(&o, &p1, cell));
+            let bounding_gap = |s: &Snapshot| {
+                let mut g = f64::INFINITY;
+                for a in 0..6 {
+                    for b in a + 1..6 {
+                        let d = s.centres[b] - s.centres[a];
+                        let d = cell.map_or(d, |c| c.minimum_image(&d));
+                        g = g.min(d.norm() - radii[a] - radii[b]);
+                    }
+                }
+                g
+            };
+            let path: Vec<Snapshot> = (0..=64)
+                .map(|i| Snapshot::hermite(&s0, &s1, (&k0, &k1), h, i as f64 / 64.0))
+                .collect();
+            let g_min = path.iter().map(bounding_gap).fold(f64::INFINITY, f64::min);
+            let centres = |p: &[Pose]| p.iter().map(|p| p.x).collect::<Vec<_>>();
+            let (c0, c1) = (centres(&p0), centres(&p1));
+            let says = |within: f64| {
+                may_close_within(&c0, &c1, (&k0, &k1), h, &radii, within, cell.as_ref())
+            };
+            let within = g_min + 1e-3;
+            assert!(
+                path.iter().any(|s| !s.pair_gaps(&radii, within).is_empty()),
+                "trial {trial}"
+            );
+            assert!(says(within), "trial {trial}: clear at {within}");
+            moved += usize::from(bounding_gap(&s0) > within);
+            clear += usize::from(!says(g_min - 3.0));
+        }
+        assert!(moved >= 10 && clear >= 10, "{moved} moved, {clear} clear");
     }
 
     /// What `pair_gaps` must give: every body pair tried (no cell list), the images

@@ -81,8 +81,9 @@ pub struct PbeArgs {
     /// Aggregates characterised per class.
     #[arg(long, default_value_t = 4)]
     pub ensemble: usize,
-    /// Trajectories per pair of classes.
-    #[arg(long, default_value_t = 8)]
+    /// Trajectories per pair of classes (the standard error of an efficiency falls as
+    /// one over its square root; docs/population-balance.md, "Cost").
+    #[arg(long, default_value_t = 32)]
     pub samples: usize,
     /// Hydrodynamic model of the settling speeds (one body: computed once per member).
     #[arg(long, default_value = "sd-fts-inter", value_parser = model_code)]

@@ -199,8 +199,10 @@ pub(super) fn check_options(o: &SettleOptions) -> Result<Vector3<f64>, SettleErr
     if let Some(t_end) = o.t_end.filter(|t| !(t.is_finite() && *t > 0.0)) {
         return bad(format!("t_end must be finite and > 0, got {t_end}"));
     }
-    if let (Some(dt), Some(t_end)) = (o.dt, o.t_end.filter(|t| *t < o.dt.unwrap_or(0.0))) {
-        return bad(format!("need dt <= t_end (dt = {dt}, t_end = {t_end})"));
+    if let (Some(dt), Some(t_end)) = (o.dt, o.t_end) {
+        if t_end < dt {
+            return bad(format!("need dt <= t_end (dt = {dt}, t_end = {t_end})"));
+        }
     }
     if let Some(w) = o.window_time.filter(|w| !(w.is_finite() && *w > 0.0)) {
         return bad(format!("window time must be finite and > 0, got {w}"));

@@ -347,6 +347,7 @@ pub fn terminal_states(
         size,
     };
     let (c, g) = (body.c, body.g);
+    let turning_rate = strength * c.norm();
     let mu = c.trace() / 3.0;
     if (c - Matrix3::identity() * mu).norm() * size <= ISOTROPIC_COUPLING * body.a.norm() {
         let zero = Complex::new(0.0, 0.0);
@@ -357,12 +358,11 @@ pub fn terminal_states(
             every_orientation_steady: true,
             unresolved_fraction: 0.0,
             seeds: options.seeds,
-            turning_rate: strength * c.norm(),
+            turning_rate,
         });
     }
     let mut states = body.steady_states()?;
     let unresolved = basins(&c, strength, &mut states, options.seeds);
-    let turning_rate = strength * c.norm();
     states.sort_by(|x, y| {
         let key = |s: &TerminalState| (s.stability != Stability::Stable, -s.basin_fraction);
         key(x).partial_cmp(&key(y)).expect("finite fractions")

@@ -628,6 +628,36 @@ mod tests {
     }
 
     #[test]
+    fn without_a_serving_factor_the_direct_solve_answers_and_marks_the_reference_stale() {
+        // The last resort of `solve` (GMRES failed even with the configuration's own
+        // factor, which no scene of the tests makes happen): reached here by removing the
+        // iterations' operator, as `solve` itself does once it falls back. Each solve is
+        // then the direct one (the same answer to rounding, one factorisation each, no
+        // iterations), and the reference is stale, so the next configuration is factored
+        // afresh instead of being preconditioned by it.
+        let options = SdOptions {
+            model: Model::SdFts,
+            ..SdOptions::default()
+        };
+        let start = bodies(0.0, 0.0);
+        let mut mobility = SequenceMobility::new(&start, &options, None).unwrap();
+        mobility.nearby = None;
+        let want = direct(&start, &options, &load());
+        for k in 1..=2 {
+            let xi = mobility.solve(&load()).unwrap();
+            assert!(relative_error(&xi, &want) < 1e-12, "solve {k}");
+            assert_eq!(mobility.factorisations(), 1 + k, "solve {k}");
+            assert_eq!(mobility.iterations(), 0, "solve {k}");
+            assert!(mobility.reference.stale, "solve {k}");
+        }
+        let moved = bodies(0.02, 0.05);
+        let next =
+            SequenceMobility::new(&moved, &options, Some(mobility.into_reference())).unwrap();
+        assert_eq!(next.factorisations(), 1);
+        assert!(!next.reference.stale);
+    }
+
+    #[test]
     fn other_bodies_or_options_are_not_served_by_the_reference() {
         let options = SdOptions {
             model: Model::SdFts,

@@ -41,6 +41,11 @@ pub struct PairEfficiency {
     pub value: f64,
     /// Standard error of the Monte Carlo estimate.
     pub error: f64,
+    /// `E_G`, the efficiency of straight vertical paths (no hydrodynamic interaction): the
+    /// offsets at which the two shapes would touch, as a share of `pi (R_i + R_j)^2`,
+    /// weighted by the members' speed differences, over the same draws
+    /// ([`super::trajectories`]).
+    pub straight_path: f64,
     /// Trajectories that ended in contact.
     pub hits: usize,
     /// Trajectories run.
@@ -107,22 +112,30 @@ pub fn table_csv(classes: &[ClassSpeed], efficiencies: &[PairEfficiency]) -> Str
     let engine = engine(classes, efficiencies);
     let [solid, sphere_r] = geometric(classes);
     let mut csv = String::from(
-        "size_i,size_j,speed_i_u0,speed_j_u0,speed_std_i_u0,speed_std_j_u0,radius_i_a,radius_j_a,efficiency,efficiency_error,efficiency_from,hits,samples,unfinished,beta_engine_a2u0,beta_geometric_solid_a2u0,beta_geometric_radius_a2u0\n",
+        "size_i,size_j,speed_i_u0,speed_j_u0,speed_std_i_u0,speed_std_j_u0,radius_i_a,radius_j_a,efficiency,efficiency_error,straight_path_efficiency,efficiency_from,hits,samples,unfinished,beta_engine_a2u0,beta_geometric_solid_a2u0,beta_geometric_radius_a2u0\n",
     );
     for j in 0..classes.len() {
         for i in 0..=j {
             let (ci, cj) = (&classes[i], &classes[j]);
             let pair = efficiencies.iter().find(|p| p.classes == (i, j));
-            let (e, de, hits, samples, unfinished) = pair.map_or((0.0, 0.0, 0, 0, 0), |p| {
-                (p.value, p.error, p.hits, p.samples, p.unfinished)
-            });
+            let (e, de, eg, hits, samples, unfinished) =
+                pair.map_or((0.0, 0.0, 0.0, 0, 0, 0), |p| {
+                    (
+                        p.value,
+                        p.error,
+                        p.straight_path,
+                        p.hits,
+                        p.samples,
+                        p.unfinished,
+                    )
+                });
             let from = match pair.and_then(|p| p.from) {
                 Some((a, b)) => format!("{}-{}", classes[a].size, classes[b].size),
                 None if pair.is_some() => "computed".into(),
                 None => String::new(),
             };
             csv.push_str(&format!(
-                "{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{e:.6},{de:.6},{from},{hits},{samples},{unfinished},{:.6e},{:.6e},{:.6e}\n",
+                "{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{e:.6},{de:.6},{eg:.6},{from},{hits},{samples},{unfinished},{:.6e},{:.6e},{:.6e}\n",
                 ci.size,
                 cj.size,
                 ci.speed,

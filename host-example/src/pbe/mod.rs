@@ -13,6 +13,7 @@
 
 pub mod cache;
 pub mod chart;
+pub mod discs;
 pub mod distribution;
 pub mod ensemble;
 pub mod kernel;
@@ -38,7 +39,7 @@ use trajectories::Sampling;
 const GRAVITY: f64 = 9.81;
 
 /// Version of the kernel procedure in the cache key ([`KernelInputs::procedure`]).
-const PROCEDURE: u32 = 1;
+const PROCEDURE: u32 = 2;
 
 /// Courant number of the population-balance time steps (fraction of the fastest loss time).
 const COURANT: f64 = 0.05;
@@ -449,6 +450,7 @@ mod tests {
             classes,
             value,
             error: 0.1,
+            straight_path: 0.5,
             hits,
             samples: 8,
             unfinished: 0,

@@ -13,13 +13,17 @@
 //! (then a miss; the count is reported). A round of `S` samples
 //! with no hit is followed by another, up to [`MAX_ROUNDS`].
 //!
-//! The collision rate of the pair is `dv_s` times the area of the offsets that hit; relative
-//! to the class means of the kernel (`beta = E pi (R_i + R_j)^2 |v_i - v_j|`) the
+//! The collision rate of the pair is `dv_s` times the area of the offsets that hit;
+//! relative to the class means of the kernel (`beta = E pi (R_i + R_j)^2 |v_i - v_j|`) the
 //! importance-sampling estimate is
 //!
 //! `E = (1/S) sum_s c_s`, `c_s = hit_s dv_s / (f(d_s) pi (R_i + R_j)^2 |v_i - v_j|)`,
 //!
-//! with standard error `sd(c) / sqrt(S)`.
+//! with standard error `sd(c) / sqrt(S)`. Beside it, from the same draws, the straight-path
+//! efficiency `E_G = (1/S) sum_s dv_s A_G,s / (pi (R_i + R_j)^2 |v_i - v_j|)`: the share of
+//! the geometric flux whose straight vertical paths would touch (the shapes' own
+//! cross-section, no hydrodynamic interaction), so that `E / E_G` is what the flow between
+//! the two leaves of it.
 
 use super::ensemble::Member;
 use super::kernel::{ClassSpeed, PairEfficiency};
@@ -74,41 +78,25 @@ pub fn efficiency(
     let reference =
         PI * (means.0.radius + means.1.radius).powi(2) * (means.0.speed - means.1.speed).abs();
     let n = sampling.samples;
-    let (mut hits, mut unfinished, mut c) = (0, 0, Vec::with_capacity(n));
+    let (mut hits, mut unfinished, mut c, mut straight) = (0, 0, Vec::with_capacity(n), 0.0);
     let mut s = 0;
     while s < n || s % n != 0 || (hits == 0 && s < MAX_ROUNDS * n) {
-        let a = &members.0[rng.below(members.0.len())];
-        let b = &members.1[rng.below(members.1.len())];
-        let (slow, fast) = if a.speed <= b.speed { (a, b) } else { (b, a) };
-        let mut turned = |m: &Member| -> Vec<Vector3<f64>> {
-            let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), TAU * rng.uniform());
-            m.shape.iter().map(|p| q * p).collect()
-        };
-        let (lower, upper) = (turned(slow), turned(fast));
-        let reach = slow.radius + fast.radius;
-        let offsets = Offsets::new(&lower, &upper, reach);
+        let pair = PlacedPair::draw(members, &mut rng);
+        let offsets = Offsets::new(&pair.lower, &pair.upper, pair.reach());
         let d = offsets.draw(s, &mut rng);
-        let dv = fast.speed - slow.speed;
-        let outcome = if dv > 0.0 {
-            trajectory(
-                &lower,
-                &upper,
-                (slow.radius, fast.radius),
-                d,
-                dv,
-                sampling,
-                service,
-            )?
+        let outcome = if pair.dv > 0.0 {
+            trajectory(&pair, d, sampling, service)?
         } else {
             Outcome::Passed
         };
         hits += usize::from(outcome == Outcome::Hit);
         unfinished += usize::from(outcome == Outcome::Unfinished);
         c.push(if outcome == Outcome::Hit {
-            dv / (offsets.density(&d) * reference)
+            pair.dv / (offsets.density(&d) * reference)
         } else {
             0.0
         });
+        straight += pair.dv * offsets.straight_path_area() / reference;
         s += 1;
     }
     let n = c.len();
@@ -118,6 +106,7 @@ pub fn efficiency(
         classes,
         value: mean,
         error: (var / n as f64).sqrt(),
+        straight_path: straight / n as f64,
         hits,
         samples: n,
         unfinished,
@@ -125,23 +114,56 @@ pub fn efficiency(
     })
 }
 
-/// One trajectory: the `lower` sphere centres about the origin, the `upper` ones about
-/// `(d_x, 2 R_s, d_z)`; `radii` are the two collision radii.
-fn trajectory(
-    lower: &[Vector3<f64>],
-    upper: &[Vector3<f64>],
+/// Two members in their settled orientations, each turned by a random heading about the
+/// vertical, the faster to go above: sphere centres about the centroids, in `a`.
+struct PlacedPair {
+    lower: Vec<Vector3<f64>>,
+    upper: Vec<Vector3<f64>>,
+    /// Collision radii of the lower and upper member, `a`.
     radii: (f64, f64),
-    d: Vector2<f64>,
+    /// Speed of the upper member less that of the lower, `u0` (not negative).
     dv: f64,
+}
+
+impl PlacedPair {
+    /// A random member of each ensemble and two random headings.
+    fn draw(members: (&[Member], &[Member]), rng: &mut Rng) -> Self {
+        let a = &members.0[rng.below(members.0.len())];
+        let b = &members.1[rng.below(members.1.len())];
+        let (slow, fast) = if a.speed <= b.speed { (a, b) } else { (b, a) };
+        let mut turned = |m: &Member| -> Vec<Vector3<f64>> {
+            let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), TAU * rng.uniform());
+            m.shape.iter().map(|p| q * p).collect()
+        };
+        Self {
+            lower: turned(slow),
+            upper: turned(fast),
+            radii: (slow.radius, fast.radius),
+            dv: fast.speed - slow.speed,
+        }
+    }
+
+    /// `R_s`, the sum of the collision radii.
+    fn reach(&self) -> f64 {
+        self.radii.0 + self.radii.1
+    }
+}
+
+/// One trajectory: the lower member's sphere centres about the origin, the upper one's
+/// about `(d_x, 2 R_s, d_z)`.
+fn trajectory(
+    pair: &PlacedPair,
+    d: Vector2<f64>,
     sampling: &Sampling,
     service: &mut Service,
 ) -> Result<Outcome, String> {
-    let reach = radii.0 + radii.1;
+    let (reach, radii) = (pair.reach(), pair.radii);
     let above = Vector3::new(d.x, 2.0 * reach, d.y);
-    let spheres = lower
+    let spheres = pair
+        .lower
         .iter()
         .map(|p| (0, *p))
-        .chain(upper.iter().map(|p| (1, p + above)));
+        .chain(pair.upper.iter().map(|p| (1, p + above)));
     let mut scene = HostScene {
         spheres: spheres
             .enumerate()
@@ -154,7 +176,7 @@ fn trajectory(
         bodies: vec![(0, [1.0, 0.0, 0.0, 0.0]), (1, [1.0, 0.0, 0.0, 0.0])],
         force: [0.0, -crate::unit_force(), 0.0],
     };
-    let chunk = reach / dv;
+    let chunk = reach / pair.dv;
     let mut dt = sampling.step * chunk;
     for _ in 0..MAX_CHUNKS {
         let mut header = RequestHeader::new(RequestKind::Advance, crate::RADIUS, crate::VISCOSITY);

@@ -84,7 +84,7 @@ pub struct PbeArgs {
     pub ensemble: usize,
     /// Trajectories per pair of classes (the standard error of an efficiency falls as
     /// one over its square root; docs/population-balance.md, "Cost").
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = 128)]
     pub samples: usize,
     /// Hydrodynamic model of the settling speeds (one body: computed once per member).
     #[arg(long, default_value = "sd-fts-inter", value_parser = model_code)]
@@ -94,11 +94,12 @@ pub struct PbeArgs {
     pub trajectory_model: u32,
     /// Largest pair, in spheres, whose efficiency is computed by trajectories; larger pairs
     /// take the efficiency of the computed pair of the nearest size ratio.
-    #[arg(long, default_value_t = 48)]
+    #[arg(long, default_value_t = 96)]
     pub trajectory_spheres: usize,
     /// Engine step of the trajectories, as a fraction of the time the pair takes to close
-    /// one sum of collision radii.
-    #[arg(long, default_value_t = 0.05)]
+    /// one sum of collision radii (hits and misses were the same from 0.025 to 0.4;
+    /// docs/population-balance.md, "Cost").
+    #[arg(long, default_value_t = 0.2)]
     pub step: f64,
     /// Sphere (monomer) radius, m.
     #[arg(long, default_value_t = 1e-6)]

@@ -13,7 +13,8 @@ pub struct Series {
     pub points: Vec<(f64, f64, f64)>,
 }
 
-/// Draws `N / N0` against time into `number` and the mean size against time into `size`.
+/// Draws `N / N0` against time into `number` and the mean size against time into `size`
+/// (on a logarithmic axis: the kernels' sizes span two decades).
 pub fn number_and_size(number: &Path, size: &Path, series: &[Series]) -> Result<(), String> {
     let draw = |path: &Path, title: &str, y: Axis, pick: fn(&(f64, f64, f64)) -> f64| {
         let chart = series.iter().fold(
@@ -36,7 +37,7 @@ pub fn number_and_size(number: &Path, size: &Path, series: &[Series]) -> Result<
     draw(
         size,
         "Mean aggregate size",
-        Axis::linear("mean size (monomers per aggregate)"),
+        Axis::log("mean size (monomers per aggregate)"),
         |p| p.2,
     )
 }

@@ -59,9 +59,8 @@ impl DiscUnion {
     /// The exact area of the union (module doc).
     pub fn area(&self) -> f64 {
         let r = self.radius;
-        let mut order: Vec<usize> = (0..self.centres.len()).collect();
-        order.sort_by(|&a, &b| self.centres[a].x.total_cmp(&self.centres[b].x));
-        let sorted: Vec<Vector2<f64>> = order.iter().map(|&k| self.centres[k]).collect();
+        let mut sorted = self.centres.clone();
+        sorted.sort_by(|a, b| a.x.total_cmp(&b.x));
         let mut twice_area = 0.0;
         let mut covered = Vec::new();
         'circles: for (i, c) in sorted.iter().enumerate() {

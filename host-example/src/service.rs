@@ -17,6 +17,8 @@ use std::time::{Duration, Instant};
 pub struct Service {
     client: Client,
     child: Option<Child>,
+    /// The service's name and the deadline of each request.
+    address: (String, Duration),
 }
 
 /// A failed request, for the host's error message.
@@ -74,6 +76,7 @@ impl Service {
         let mut service = Self {
             client: Client::connect(&name, Duration::from_secs(20)).map_err(|e| e.to_string())?,
             child: Some(child),
+            address: (name, timeout),
         };
         service.client.set_timeout(timeout);
         Ok(service)
@@ -85,7 +88,13 @@ impl Service {
         Ok(Self {
             client,
             child: None,
+            address: (name.to_owned(), timeout),
         })
+    }
+
+    /// The service's name and the request deadline: what a further connection needs.
+    pub fn address(&self) -> (String, Duration) {
+        self.address.clone()
     }
 
     /// Sends a request; an answer with status Error or Fatal is `Err`.

@@ -85,13 +85,42 @@ fn a_small_run_conserves_mass_and_a_second_run_reads_the_cache() {
 }
 
 #[test]
+fn the_kernel_and_the_predictions_do_not_depend_on_the_jobs() {
+    // One lane, and three lanes on three connections to the one service: the same
+    // members and trajectories (each seeded by its own unit), so the same bytes.
+    let tables: Vec<(String, String)> = ["1", "3"]
+        .iter()
+        .map(|jobs| {
+            let out = folder(&format!("jobs{jobs}"));
+            let run = pbe(&out, &[&SMALL[..], &["--jobs", jobs]].concat());
+            assert!(
+                run.status.success(),
+                "{}",
+                String::from_utf8_lossy(&run.stderr)
+            );
+            let read = |name| std::fs::read_to_string(out.join(name)).unwrap();
+            let tables = (read("pbe-kernel.csv"), read("pbe-distribution.csv"));
+            std::fs::remove_dir_all(&out).unwrap();
+            tables
+        })
+        .collect();
+    assert_eq!(tables[0].0, tables[1].0, "kernel tables differ");
+    assert_eq!(tables[0].1, tables[1].1, "distributions differ");
+}
+
+#[test]
 fn bad_input_exits_with_code_2_in_one_line_and_leaves_the_cache_alone() {
     let out = folder("bad");
     let cache = out.join("cache");
     std::fs::create_dir_all(&cache).unwrap();
     let entry = cache.join("kernel-0000000000000000.json");
     std::fs::write(&entry, "an existing entry").unwrap();
-    for bad in [&["--classes", "2,8,4"][..], &["--density-difference", "0"]] {
+    for bad in [
+        &["--classes", "2,8,4"][..],
+        &["--density-difference", "0"],
+        &["--jobs", "0"],
+        &["--jobs", "17"],
+    ] {
         let output = pbe(&out, bad);
         assert_eq!(output.status.code(), Some(2), "{bad:?}");
         let stderr = String::from_utf8_lossy(&output.stderr);

@@ -7,14 +7,17 @@
 //! Every unit draws its random numbers from a seed derived from its own index (a class
 //! member from its size and number, a pair from its class indices), never from a stream
 //! shared with other units, so a unit computes the same bits on whichever rank runs it.
-//! Each rank runs its units in increasing order and stops at its first failure; the parts
-//! of all ranks travel to every rank (one collective per batch, so a failed rank cannot
-//! leave the others waiting), and [`merge`] puts the results back in unit order, or
-//! returns the failure of the lowest failed unit, the one a serial run stops at.
+//! Each rank runs its units, the dearest first, on one or more lanes at once (threads
+//! with a service connection each, [`run_part`]), and after a failure only the units
+//! below it; the parts of all ranks travel to every rank (one collective per batch, so a
+//! failed rank cannot leave the others waiting), and [`merge`] puts the results back in
+//! unit order, or returns the failure of the lowest failed unit, the one a serial run
+//! stops at.
 
 use super::PbeError;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The processes that share the work, and how their parts travel between them.
 pub trait Group {
@@ -60,26 +63,74 @@ pub struct Part<T> {
     pub failed: Option<(usize, PbeError)>,
 }
 
-/// Runs the units of `rank` in increasing order, stopping at the first failure.
-pub fn run_part<T>(
+/// Runs the units of `rank` on `lanes` threads at once. Each lane takes the rank's next
+/// unit, the dearest first by `cost` (ties in unit order; a long unit started last would
+/// leave the other lanes idle), and keeps its own state `open()`, made in its own thread
+/// at its first unit (a service connection: one request at a time each). After a failure
+/// the lanes take only units below the lowest failure so far, so every unit below it is
+/// run and the failure kept is the one a serial run stops at.
+pub fn run_part<T: Send, S>(
     units: usize,
-    rank: usize,
-    size: usize,
-    mut work: impl FnMut(usize) -> Result<T, PbeError>,
+    (rank, size): (usize, usize),
+    lanes: usize,
+    cost: impl Fn(usize) -> usize,
+    open: impl Fn() -> Result<S, PbeError> + Sync,
+    work: impl Fn(usize, &mut S) -> Result<T, PbeError> + Sync,
 ) -> Part<T> {
-    let mut done = Vec::new();
-    for unit in assigned(units, rank, size) {
-        match work(unit) {
-            Ok(result) => done.push((unit, result)),
-            Err(error) => {
-                return Part {
-                    done,
-                    failed: Some((unit, error)),
+    let mut mine: Vec<usize> = assigned(units, rank, size).collect();
+    mine.sort_by_key(|&u| std::cmp::Reverse(cost(u)));
+    let next = AtomicUsize::new(0);
+    let lowest_failure = AtomicUsize::new(usize::MAX);
+    let lane = || {
+        let mut part = Part {
+            done: Vec::new(),
+            failed: None,
+        };
+        let mut state = None;
+        while let Some(&unit) = mine.get(next.fetch_add(1, Ordering::SeqCst)) {
+            if unit > lowest_failure.load(Ordering::SeqCst) {
+                continue;
+            }
+            let result = match &mut state {
+                Some(state) => work(unit, state),
+                None => open().and_then(|s| work(unit, state.insert(s))),
+            };
+            match result {
+                Ok(result) => part.done.push((unit, result)),
+                Err(error) => {
+                    lowest_failure.fetch_min(unit, Ordering::SeqCst);
+                    if part.failed.as_ref().is_none_or(|(u, _)| unit < *u) {
+                        part.failed = Some((unit, error));
+                    }
                 }
             }
         }
+        part
+    };
+    let parts: Vec<Part<T>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..lanes.clamp(1, mine.len().max(1)))
+            .map(|_| scope.spawn(lane))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .collect()
+    });
+    let mut done: Vec<(usize, T)> = Vec::with_capacity(mine.len());
+    let mut failed: Option<(usize, PbeError)> = None;
+    for part in parts {
+        done.extend(part.done);
+        if let Some((unit, error)) = part.failed {
+            if failed.as_ref().is_none_or(|(u, _)| unit < *u) {
+                failed = Some((unit, error));
+            }
+        }
     }
-    Part { done, failed: None }
+    done.sort_by_key(|&(unit, _)| unit);
+    Part { done, failed }
 }
 
 /// The results of all `units` in unit order, whatever the order of `parts`; or the failure
@@ -120,16 +171,20 @@ pub fn merge<T>(units: usize, parts: Vec<Part<T>>) -> Result<Vec<T>, PbeError> {
         .collect()
 }
 
-/// Runs this rank's share of `units` with `work`, exchanges the parts (bit-exact binary
-/// encoding) and merges them: every rank gets the same results, or the same error. A run
-/// error of another rank is prefixed with its rank.
-pub fn share<T: Serialize + DeserializeOwned>(
+/// Runs this rank's share of `units` with `work` on `lanes` lanes, the dearest by `cost`
+/// first ([`run_part`]), exchanges the parts (bit-exact binary encoding) and merges them:
+/// every rank gets the same results, or the same error. A run error of another rank is
+/// prefixed with its rank.
+pub fn share<T: Serialize + DeserializeOwned + Send, S>(
     group: &dyn Group,
     units: usize,
-    work: impl FnMut(usize) -> Result<T, PbeError>,
+    lanes: usize,
+    cost: impl Fn(usize) -> usize,
+    open: impl Fn() -> Result<S, PbeError> + Sync,
+    work: impl Fn(usize, &mut S) -> Result<T, PbeError> + Sync,
 ) -> Result<Vec<T>, PbeError> {
     let (rank, size) = (group.rank(), group.size());
-    let mut part = run_part(units, rank, size, work);
+    let mut part = run_part(units, (rank, size), lanes, cost, open, work);
     if let Some((_, PbeError::Run(message))) = &mut part.failed {
         if size > 1 {
             *message = format!("rank {rank}: {message}");
@@ -159,14 +214,33 @@ mod tests {
 
     /// A fake unit of work: a few draws from the unit's own seed, and a failure at the
     /// units in `failing`.
-    fn work(failing: &[usize]) -> impl FnMut(usize) -> Result<Vec<f64>, PbeError> + '_ {
-        move |unit| {
+    fn work(
+        failing: &[usize],
+    ) -> impl Fn(usize, &mut ()) -> Result<Vec<f64>, PbeError> + Sync + '_ {
+        move |unit, _| {
             if failing.contains(&unit) {
                 return Err(PbeError::Input(format!("unit {unit} failed")));
             }
             let mut rng = Rng::new(1000 + unit as u64);
             Ok((0..3).map(|_| rng.uniform() / 3.0).collect())
         }
+    }
+
+    /// The lanes' state of the fake work: none.
+    fn no_state() -> Result<(), PbeError> {
+        Ok(())
+    }
+
+    /// Orders of taking the units: in order, in reverse, shuffled.
+    const COSTS: [fn(usize) -> usize; 3] = [|_| 0, |u| u, |u| u * 7 % 5];
+
+    /// Every (ranks, lanes, cost) of 1 to 5 ranks, the given lanes and the three costs.
+    fn cases(lanes: [usize; 4]) -> impl Iterator<Item = (usize, usize, usize)> {
+        (1..6).flat_map(move |size| {
+            lanes
+                .into_iter()
+                .flat_map(move |l| (0..COSTS.len()).map(move |c| (size, l, c)))
+        })
     }
 
     #[test]
@@ -183,40 +257,86 @@ mod tests {
     }
 
     #[test]
-    fn the_merge_equals_the_serial_run_for_any_rank_count_and_part_order() {
-        let serial = merge(13, vec![run_part(13, 0, 1, work(&[]))]).unwrap();
+    fn the_merge_equals_the_serial_run_for_any_rank_and_lane_count_and_part_order() {
+        let serial = merge(
+            13,
+            vec![run_part(13, (0, 1), 1, |_| 0, no_state, work(&[]))],
+        )
+        .unwrap();
         assert_eq!(serial.len(), 13);
-        for size in 2..6 {
+        for (size, lanes, cost) in cases([1, 2, 3, 20]) {
             let mut parts: Vec<_> = (0..size)
-                .map(|r| run_part(13, r, size, work(&[])))
+                .map(|r| run_part(13, (r, size), lanes, COSTS[cost], no_state, work(&[])))
                 .collect();
-            assert_eq!(merge(13, parts.clone()), Ok(serial.clone()), "{size} ranks");
+            let case = format!("{size} ranks, {lanes} lanes, cost {cost}");
+            assert_eq!(merge(13, parts.clone()), Ok(serial.clone()), "{case}");
             parts.reverse();
-            assert_eq!(
-                merge(13, parts),
-                Ok(serial.clone()),
-                "{size} ranks, reversed"
-            );
+            assert_eq!(merge(13, parts), Ok(serial.clone()), "{case}, reversed");
         }
+    }
+
+    #[test]
+    fn lanes_run_at_once_each_with_the_state_it_opened() {
+        // Three lanes over nine units of 20 ms: every lane opens one state (numbered as
+        // opened) and works with it only, and at some moment two units run at once.
+        let (opened, running, most) = (
+            AtomicUsize::new(0),
+            AtomicUsize::new(0),
+            AtomicUsize::new(0),
+        );
+        let open = || Ok(opened.fetch_add(1, Ordering::SeqCst));
+        let part = run_part(
+            9,
+            (0, 1),
+            3,
+            |_| 0,
+            open,
+            |unit, lane: &mut usize| {
+                let now = running.fetch_add(1, Ordering::SeqCst) + 1;
+                most.fetch_max(now, Ordering::SeqCst);
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                running.fetch_sub(1, Ordering::SeqCst);
+                Ok((unit, *lane))
+            },
+        );
+        assert_eq!(part.failed, None);
+        let units: Vec<usize> = part.done.iter().map(|&(u, _)| u).collect();
+        assert_eq!(
+            units,
+            (0..9).collect::<Vec<_>>(),
+            "every unit once, in order"
+        );
+        assert!(part
+            .done
+            .iter()
+            .all(|&(u, (unit, lane))| u == unit && lane < 3));
+        assert_eq!(opened.load(Ordering::SeqCst), 3, "one state per lane");
+        assert!(most.load(Ordering::SeqCst) >= 2, "no two units ran at once");
     }
 
     #[test]
     fn the_failure_is_the_one_a_serial_run_stops_at() {
         let failing = [4, 9];
-        let serial = merge(13, vec![run_part(13, 0, 1, work(&failing))]);
+        let serial = merge(
+            13,
+            vec![run_part(13, (0, 1), 1, |_| 0, no_state, work(&failing))],
+        );
         assert_eq!(serial, Err(PbeError::Input("unit 4 failed".into())));
-        for size in 2..6 {
+        for (size, lanes, cost) in cases([1, 2, 3, 4]) {
             let parts = (0..size)
                 .rev()
-                .map(|r| run_part(13, r, size, work(&failing)))
+                .map(|r| run_part(13, (r, size), lanes, COSTS[cost], no_state, work(&failing)))
                 .collect();
-            assert_eq!(merge(13, parts), serial, "{size} ranks");
+            let case = format!("{size} ranks, {lanes} lanes, cost {cost}");
+            assert_eq!(merge(13, parts), serial, "{case}");
         }
     }
 
     #[test]
     fn a_lost_or_repeated_unit_is_a_run_error() {
-        let mut parts: Vec<_> = (0..3).map(|r| run_part(7, r, 3, work(&[]))).collect();
+        let mut parts: Vec<_> = (0..3)
+            .map(|r| run_part(7, (r, 3), 1, |_| 0, no_state, work(&[])))
+            .collect();
         let lost = parts[1].done.pop().unwrap();
         assert!(matches!(merge(7, parts.clone()), Err(PbeError::Run(m)) if m.contains("no rank")));
         parts[1].done.push(lost.clone());
@@ -262,7 +382,7 @@ mod tests {
                     slots,
                     barrier,
                 };
-                std::thread::spawn(move || share(&group, 11, work(failing)))
+                std::thread::spawn(move || share(&group, 11, 2, |u| u % 3, no_state, work(failing)))
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
@@ -270,7 +390,7 @@ mod tests {
 
     #[test]
     fn shared_results_are_bit_identical_on_every_rank() {
-        let serial = share(&Alone, 11, work(&[])).unwrap();
+        let serial = share(&Alone, 11, 1, |_| 0, no_state, work(&[])).unwrap();
         for size in [2, 3, 4] {
             for result in share_on_threads(size, &[]) {
                 let bits = |r: &Vec<Vec<f64>>| -> Vec<u64> {

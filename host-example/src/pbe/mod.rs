@@ -24,10 +24,11 @@ pub mod outputs;
 pub mod sectional;
 pub mod trajectories;
 
-use crate::service::OnDemand;
+use crate::service::{OnDemand, Service};
 use cache::{CachedKernel, KernelInputs};
 use distribution::Group;
 use easd::stokesian::Model;
+use easd_protocol::limits::MAX_CLIENTS;
 use ensemble::{Generation, Member};
 use kernel::PairEfficiency;
 use sectional::Sectional;
@@ -119,12 +120,24 @@ pub struct PbeArgs {
     /// Seed of shapes, headings and offsets.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Members and trajectories computed at once, each lane on its own connection to the
+    /// service (which answers one request per connection at a time); the results do not
+    /// depend on it [default: the cores]
+    #[arg(long, default_value_t = default_jobs(), hide_default_value = true)]
+    pub jobs: usize,
     /// Folder of the kernel cache.
     #[arg(long, default_value = "host-output/kernel-cache")]
     pub cache: PathBuf,
     /// Output folder.
     #[arg(long, default_value = "host-output")]
     pub out: PathBuf,
+}
+
+/// The default `--jobs`: this machine's cores (at most the service's [`MAX_CLIENTS`]).
+fn default_jobs() -> usize {
+    std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .min(MAX_CLIENTS)
 }
 
 /// The wire code of a named model (`auto` is refused: it would climb the multipole ladder
@@ -178,6 +191,12 @@ impl PbeArgs {
         if self.ensemble == 0 || self.samples == 0 || self.outputs == 0 {
             return bad("--ensemble, --samples and --outputs must be at least 1".into());
         }
+        if !(1..=MAX_CLIENTS).contains(&self.jobs) {
+            return bad(format!(
+                "--jobs must be 1 to {MAX_CLIENTS} (the hosts a service serves at once), got {}",
+                self.jobs
+            ));
+        }
         Ok(())
     }
 
@@ -206,6 +225,7 @@ pub fn compute_kernel(
     inputs: &KernelInputs,
     group: &dyn Group,
     service: &mut OnDemand,
+    jobs: usize,
 ) -> Result<CachedKernel, PbeError> {
     let start = Instant::now();
     let generation = Generation {
@@ -234,33 +254,54 @@ pub fn compute_kernel(
     let per_class = inputs.ensemble;
     let member_units = sizes.len() * per_class;
     let progress = progress_bar(group, member_units, pairs.len());
-    let members: Vec<Member> = distribution::share(group, member_units, |u| {
-        let size = sizes[u / per_class];
-        progress.set_message(format!("characterising {size}-mers"));
-        let member =
-            ensemble::characterise_member(size, u % per_class, &generation, service.get()?)?;
-        progress.inc(1);
-        Ok(member)
-    })?;
+    // Every lane connects to this rank's service, started here (a rank without units
+    // starts none). A failed start is the failure of each lane's first unit, so that it
+    // reaches the other ranks through the collective instead of leaving them waiting.
+    let address = match group.rank() < member_units.max(pairs.len()) {
+        true => service.get().map(|s| s.address()),
+        false => Err("no service was started for this rank".into()),
+    };
+    let connect = || match &address {
+        Ok((name, timeout)) => Ok(Service::connect(name, *timeout)?),
+        Err(message) => Err(PbeError::Run(message.clone())),
+    };
+    // The dearest units first (by spheres), so that no long unit is left to run alone.
+    let member_cost = |u: usize| sizes[u / per_class];
+    let pair_cost = |u: usize| sizes[pairs[u].0] + sizes[pairs[u].1];
+    let members: Vec<Member> = distribution::share(
+        group,
+        member_units,
+        jobs,
+        member_cost,
+        connect,
+        |u, lane| {
+            let size = sizes[u / per_class];
+            progress.set_message(format!("characterising {size}-mers"));
+            let member = ensemble::characterise_member(size, u % per_class, &generation, lane)?;
+            progress.inc(1);
+            Ok(member)
+        },
+    )?;
     let members: Vec<&[Member]> = members.chunks(per_class).collect();
     let classes: Vec<_> = sizes
         .iter()
         .zip(&members)
         .map(|(&size, m)| ensemble::summary(size, m))
         .collect();
-    let efficiencies = distribution::share(group, pairs.len(), |u| {
-        let (i, j) = pairs[u];
-        progress.set_message(format!("trajectories {}-{}", sizes[i], sizes[j]));
-        let pair = trajectories::efficiency(
-            (i, j),
-            (members[i], members[j]),
-            (&classes[i], &classes[j]),
-            &sampling,
-            service.get()?,
-        )?;
-        progress.inc(1);
-        measured(pair, sizes)
-    })?;
+    let efficiencies =
+        distribution::share(group, pairs.len(), jobs, pair_cost, connect, |u, lane| {
+            let (i, j) = pairs[u];
+            progress.set_message(format!("trajectories {}-{}", sizes[i], sizes[j]));
+            let pair = trajectories::efficiency(
+                (i, j),
+                (members[i], members[j]),
+                (&classes[i], &classes[j]),
+                &sampling,
+                lane,
+            )?;
+            progress.inc(1);
+            measured(pair, sizes)
+        })?;
     progress.finish_and_clear();
     Ok(CachedKernel {
         inputs: inputs.clone(),
@@ -366,7 +407,7 @@ pub fn run(
         Some(k) => (k, "cache"),
         None if found => return Ok(None),
         None => {
-            let k = compute_kernel(&inputs, group, service)?;
+            let k = compute_kernel(&inputs, group, service, args.jobs)?;
             if !root {
                 return Ok(None);
             }

@@ -85,7 +85,7 @@ pub struct PbeArgs {
     pub ensemble: usize,
     /// Trajectories per pair of classes (the standard error of an efficiency falls as
     /// one over its square root; docs/population-balance.md, "Cost").
-    #[arg(long, default_value_t = 128)]
+    #[arg(long, default_value_t = 192)]
     pub samples: usize,
     /// Hydrodynamic model of the settling speeds (one body: computed once per member).
     #[arg(long, default_value = "sd-fts-inter", value_parser = model_code)]

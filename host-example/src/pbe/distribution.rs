@@ -277,8 +277,10 @@ mod tests {
 
     #[test]
     fn lanes_run_at_once_each_with_the_state_it_opened() {
-        // Three lanes over nine units of 20 ms: every lane opens one state (numbered as
-        // opened) and works with it only, and at some moment two units run at once.
+        // Three lanes over nine units of 50 ms: a lane opens its state (numbered as opened)
+        // at its first unit and works with it only, so at most three are opened (at least
+        // two: a lane starting late on a loaded machine may find no unit left), and at
+        // some moment two units run at once.
         let (opened, running, most) = (
             AtomicUsize::new(0),
             AtomicUsize::new(0),
@@ -294,7 +296,7 @@ mod tests {
             |unit, lane: &mut usize| {
                 let now = running.fetch_add(1, Ordering::SeqCst) + 1;
                 most.fetch_max(now, Ordering::SeqCst);
-                std::thread::sleep(std::time::Duration::from_millis(20));
+                std::thread::sleep(std::time::Duration::from_millis(50));
                 running.fetch_sub(1, Ordering::SeqCst);
                 Ok((unit, *lane))
             },
@@ -310,7 +312,8 @@ mod tests {
             .done
             .iter()
             .all(|&(u, (unit, lane))| u == unit && lane < 3));
-        assert_eq!(opened.load(Ordering::SeqCst), 3, "one state per lane");
+        let opened = opened.load(Ordering::SeqCst);
+        assert!((2..=3).contains(&opened), "{opened} states for three lanes");
         assert!(most.load(Ordering::SeqCst) >= 2, "no two units ran at once");
     }
 

@@ -35,6 +35,12 @@ impl DiscUnion {
         Self { centres, radius }
     }
 
+    /// Whether some disc holds `d`.
+    pub fn contains(&self, d: &Vector2<f64>) -> bool {
+        let r2 = self.radius * self.radius;
+        self.centres.iter().any(|c| (d - c).norm_squared() < r2)
+    }
+
     /// How many discs hold `d`.
     pub fn covering(&self, d: &Vector2<f64>) -> usize {
         let r2 = self.radius * self.radius;
@@ -58,51 +64,56 @@ impl DiscUnion {
 
     /// The exact area of the union (module doc).
     pub fn area(&self) -> f64 {
-        let r = self.radius;
-        let mut sorted = self.centres.clone();
-        sorted.sort_by(|a, b| a.x.total_cmp(&b.x));
-        let mut twice_area = 0.0;
-        let mut covered = Vec::new();
-        'circles: for (i, c) in sorted.iter().enumerate() {
-            covered.clear();
-            // Only discs within 2r in x can meet this one (sorted by x).
-            let first = sorted[..i].partition_point(|p| p.x <= c.x - 2.0 * r);
-            for (j, p) in sorted.iter().enumerate().skip(first) {
-                if p.x >= c.x + 2.0 * r {
-                    break;
-                }
-                let gap = p - c;
-                let s = gap.norm();
-                if j == i || s >= 2.0 * r {
-                    continue;
-                }
-                if s < COINCIDENT * r {
-                    if j < i {
-                        continue 'circles; // the earlier copy stands for this disc
-                    }
-                    continue;
-                }
-                let (mid, half) = (gap.y.atan2(gap.x), (s / (2.0 * r)).acos());
-                push_wrapped(&mut covered, mid - half, mid + half);
-            }
-            covered.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let mut arc = |t1: f64, t2: f64| {
-                twice_area += r * r * (t2 - t1) + r * c.x * (t2.sin() - t1.sin())
-                    - r * c.y * (t2.cos() - t1.cos());
-            };
-            let mut reached = 0.0;
-            for &(t1, t2) in &covered {
-                if t1 > reached {
-                    arc(reached, t1);
-                }
-                reached = f64::max(reached, t2);
-            }
-            if reached < TAU {
-                arc(reached, TAU);
-            }
-        }
-        0.5 * twice_area
+        union_area(&self.centres, self.radius)
     }
+}
+
+/// The exact area of the union of the discs of radius `r` about `centres` (module doc), for
+/// a radius without building its [`DiscUnion`].
+pub fn union_area(centres: &[Vector2<f64>], r: f64) -> f64 {
+    let mut sorted = centres.to_vec();
+    sorted.sort_by(|a, b| a.x.total_cmp(&b.x));
+    let mut twice_area = 0.0;
+    let mut covered = Vec::new();
+    'circles: for (i, c) in sorted.iter().enumerate() {
+        covered.clear();
+        // Only discs within 2r in x can meet this one (sorted by x).
+        let first = sorted[..i].partition_point(|p| p.x <= c.x - 2.0 * r);
+        for (j, p) in sorted.iter().enumerate().skip(first) {
+            if p.x >= c.x + 2.0 * r {
+                break;
+            }
+            let gap = p - c;
+            let s = gap.norm();
+            if j == i || s >= 2.0 * r {
+                continue;
+            }
+            if s < COINCIDENT * r {
+                if j < i {
+                    continue 'circles; // the earlier copy stands for this disc
+                }
+                continue;
+            }
+            let (mid, half) = (gap.y.atan2(gap.x), (s / (2.0 * r)).acos());
+            push_wrapped(&mut covered, mid - half, mid + half);
+        }
+        covered.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut arc = |t1: f64, t2: f64| {
+            twice_area += r * r * (t2 - t1) + r * c.x * (t2.sin() - t1.sin())
+                - r * c.y * (t2.cos() - t1.cos());
+        };
+        let mut reached = 0.0;
+        for &(t1, t2) in &covered {
+            if t1 > reached {
+                arc(reached, t1);
+            }
+            reached = f64::max(reached, t2);
+        }
+        if reached < TAU {
+            arc(reached, TAU);
+        }
+    }
+    0.5 * twice_area
 }
 
 /// The angle interval `[t1, t2]` (width at most `pi`) as one or two intervals within `[0, 2 pi]`.

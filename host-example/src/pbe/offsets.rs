@@ -21,7 +21,7 @@
 //! aggregates meeting large ones hit only near the large one's spheres (efficiencies of a
 //! few per cent), which `P` holds.
 
-use super::discs::{in_disc, DiscUnion};
+use super::discs::{in_disc, union_area, DiscUnion};
 use easd::random::Rng;
 use nalgebra::{Vector2, Vector3};
 use std::f64::consts::PI;
@@ -54,7 +54,7 @@ impl Offsets {
             .iter()
             .flat_map(|p| upper.iter().map(move |q| horizontal(p) - horizontal(q)))
             .collect();
-        let straight_path_area = DiscUnion::new(centres.clone(), 2.0).area();
+        let straight_path_area = union_area(&centres, 2.0);
         let proposal = DiscUnion::new(centres, PROPOSAL_RADIUS);
         Self {
             proposal_area: proposal.area(),
@@ -85,7 +85,7 @@ impl Offsets {
         } else {
             0.0
         };
-        let proposed = if self.proposal.covering(d) > 0 {
+        let proposed = if self.proposal.contains(d) {
             1.0 / self.proposal_area
         } else {
             0.0

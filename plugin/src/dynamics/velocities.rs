@@ -564,11 +564,11 @@ mod tests {
     fn the_matrix_free_periodic_solve_steps_the_dense_solve() {
         // Three bodies (a dimer, a bent trimer and a sphere) in a 10 a cell, sd-ft, the
         // dimer and the trimer 0.004 a apart and bounced (their contact row active with a
-        // contact distance of 0.01 a): the matrix-free route (PME far field, GMRES to 1e-10)
+        // contact distance of 0.01 a): the matrix-free route (PME far field, GMRES to 1e-9)
         // against the dense one (Ewald sum, Cholesky). Both far fields leave entry errors up
         // to the Ewald tolerance 1e-9 of the self mobility; the lubricated pair at gap
-        // 0.004 a amplifies them through the resistance's conditioning: measured 8.3e-8 of
-        // the largest speed, tolerance 1e-6. The contact force changes the velocities by
+        // 0.004 a amplifies them through the resistance's conditioning: measured 1.6e-9 of
+        // the largest speed (the same with GMRES to 1e-11), tolerance 1e-6. The contact force changes the velocities by
         // 2.3e-3 of it, so a route that dropped it would fail.
         let body = |label: i64, centre: Vector3<f64>, offsets: Vec<Vector3<f64>>| Body {
             label,

@@ -36,16 +36,20 @@ pub const ITERATIVE_FROM_SPHERES: usize = 1000;
 
 /// Relative residual of the free-space block system that stands in for a direct solve
 /// (`reused_factorisation`). The periodic matrix-free solve stops at
-/// [`RESIDUAL_PER_EWALD_TOLERANCE`] times its Ewald tolerance instead, the same 1e-10 at the
-/// default 1e-8.
+/// [`RESIDUAL_PER_EWALD_TOLERANCE`] times its Ewald tolerance instead (1e-8 at the default
+/// 1e-8).
 pub const GMRES_TOLERANCE: f64 = 1e-10;
 
 /// Relative residual of the coupled system asked of GMRES wherever the engine chooses the
 /// matrix-free solve itself ([`ITERATIVE_FROM_SPHERES`]), per unit of the Ewald entry
-/// tolerance: two decades below the far field's own error, so that the answer is the dense
-/// one to the Ewald tolerance (1e-10 at the default 1e-8), and no tighter:
-/// a looser Ewald tolerance asks for fewer iterations too.
-pub const RESIDUAL_PER_EWALD_TOLERANCE: f64 = 1e-2;
+/// tolerance: the residual the far field's own error already leaves, so that the answer is
+/// the dense one to the Ewald tolerance, and no tighter: a looser Ewald tolerance asks for
+/// fewer iterations too. Measured on the settling DLCA-20 cells of `bench_periodic_steps
+/// --accuracy` (1 000 and 2 000 spheres, Ewald 1e-4 to 1e-8, docs/performance.md): the body
+/// velocities' error against Ewald 1e-10 is the same in two digits at this ratio as at 1e-2
+/// (4.9e-7 at 1 000 spheres and 1e-8, 9.0e-7 at 2 000), in 30-45 % fewer iterations; at 10
+/// it grows by up to 40 %, so one decade of margin is left.
+pub const RESIDUAL_PER_EWALD_TOLERANCE: f64 = 1.0;
 
 /// The smallest relative residual asked of GMRES (double precision's reach on these
 /// systems), whatever the Ewald tolerance.

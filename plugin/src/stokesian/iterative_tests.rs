@@ -402,11 +402,12 @@ fn a_bodys_own_far_field_in_the_preconditioner_cuts_the_iterations() {
 
 #[test]
 fn the_engines_residual_follows_the_ewald_tolerance() {
-    // Where the engine chooses the matrix-free solve itself, GMRES stops two decades below
-    // the far field's entry error: a looser Ewald tolerance (1e-5) takes fewer iterations
-    // than the default 1e-8, and its answer stays within the bound of `AGREEMENT` at that
-    // tolerance, `20 (2 N tol + tol_GMRES)` (1.6e-2 here), of the dense answer at 1e-8
-    // (measured: 4.6e-5 in 21 iterations against 8.6e-8 in 27).
+    // Where the engine chooses the matrix-free solve itself, GMRES stops at the residual
+    // the far field's entry error leaves: a looser Ewald tolerance (1e-5) takes fewer
+    // iterations than the default 1e-8, and its answer stays within the bound of
+    // `AGREEMENT` at that tolerance, `20 (2 N tol + tol_GMRES)` (1.6e-2 here), of the dense
+    // answer at 1e-8 (measured: 5.0e-5 in 16 iterations against 8.8e-8 in 23; with GMRES two decades
+    // tighter, until 2026-12-25, 4.6e-5 in 21 against 8.6e-8 in 27).
     let (config, cell) = suspension(40, 0.1, 21);
     let f = loads(config.n_bodies(), 21);
     let dense = dense_velocities(&config, cell, Model::SdFt, &f);
@@ -426,7 +427,11 @@ fn the_engines_residual_follows_the_ewald_tolerance() {
     let (loose, loose_iterations) = solve(1e-5);
     let (tight, tight_iterations) = solve(1e-8);
     assert!(tight < AGREEMENT, "{tight:e}");
-    assert!(loose < 20.0 * (2.0 * 40.0 * 1e-5 + 1e-7), "{loose:e}");
+    let loose_residual = RESIDUAL_PER_EWALD_TOLERANCE * 1e-5;
+    assert!(
+        loose < 20.0 * (2.0 * 40.0 * 1e-5 + loose_residual),
+        "{loose:e}"
+    );
     assert!(
         loose_iterations < tight_iterations,
         "{loose_iterations} against {tight_iterations}"

@@ -19,7 +19,7 @@
 
 use super::lie::{Pose, Twist};
 use crate::geometry::point_pairs_within;
-use crate::periodic::{neighbour_lists, PeriodicCell};
+use crate::periodic::{later_neighbours, PeriodicCell};
 use nalgebra::Vector3;
 
 /// The closest spheres of two bodies.
@@ -241,14 +241,10 @@ fn candidate_pairs(
     match cell {
         None => point_pairs_within(centres, reach, reach.max(1.0)),
         Some(cell) => {
-            let mut pairs: Vec<(usize, usize)> = neighbour_lists(cell, centres, reach)
+            let mut pairs: Vec<(usize, usize)> = later_neighbours(cell, centres, reach)
                 .into_iter()
                 .enumerate()
-                .flat_map(|(a, list)| {
-                    list.into_iter()
-                        .filter(move |&b| b > a)
-                        .map(move |b| (a, b))
-                })
+                .flat_map(|(a, list)| list.into_iter().map(move |b| (a, b)))
                 .collect();
             pairs.sort_unstable();
             pairs

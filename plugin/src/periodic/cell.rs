@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 
-use super::real_space::neighbour_lists;
+use super::real_space::later_neighbours;
 use super::PeriodicError;
 
 /// An orthorhombic periodic cell with its origin at `0`; lengths in units of `a`.
@@ -116,9 +116,8 @@ impl PeriodicCell {
         overlap_tolerance: f64,
     ) -> Result<(), PeriodicError> {
         // Candidates closer than a diameter (and a rounding margin) by cell list, O(N).
-        let candidates = neighbour_lists(self, positions, 2.0 * (1.0 + 1e-12));
-        for (i, list) in candidates.iter().enumerate() {
-            let mut list: Vec<usize> = list.iter().copied().filter(|&j| j > i).collect();
+        let candidates = later_neighbours(self, positions, 2.0 * (1.0 + 1e-12));
+        for (i, mut list) in candidates.into_iter().enumerate() {
             list.sort_unstable();
             for j in list {
                 let r = self.minimum_image(&(positions[j] - positions[i])).norm();

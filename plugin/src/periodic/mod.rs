@@ -53,7 +53,7 @@ pub use gmres::{gmres, GmresOptions};
 pub use operator::{PeriodicOperator, PmeInfo, PmeOptions};
 pub use parameters::{choose_parameters, choose_parameters_for, default_xi, EwaldParameters};
 pub use random_suspension::random_suspension;
-pub(crate) use real_space::neighbour_lists;
+pub(crate) use real_space::later_neighbours;
 pub use solve::{conjugate_gradients, SolveError, SolveInfo};
 
 /// Why a periodic computation was refused.

@@ -16,6 +16,7 @@ use super::cell::PeriodicCell;
 use super::kernels::{add_real_ft, wave_self_ft, RealPairFt};
 use crate::mobility::{self_mobility_ft, BlockFt};
 use crate::tensor::FT_DOF;
+use crate::workers::scatter_in_order;
 
 /// Neighbour blocks, one per pair: the grand mobility is symmetric, `M_ji = M_ij^T`.
 pub struct RealSpace {
@@ -68,11 +69,10 @@ impl RealSpace {
         for n in cell.lattice_vectors(r_c).iter().skip(1) {
             add_real_ft(n, xi, &mut own);
         }
-        let neighbours = neighbour_lists(cell, positions, r_c);
-        let pairs: Vec<(usize, usize)> = neighbours
+        let pairs: Vec<(usize, usize)> = later_neighbours(cell, positions, r_c)
             .iter()
             .enumerate()
-            .flat_map(|(i, list)| list.iter().filter(move |&&j| j > i).map(move |&j| (i, j)))
+            .flat_map(|(i, list)| list.iter().map(move |&j| (i, j)))
             .collect();
         let image = |&(i, j): &(usize, usize)| cell.minimum_image(&(positions[i] - positions[j]));
         let blocks = if 2.0 * r_c <= cell.min_side() {
@@ -92,10 +92,12 @@ impl RealSpace {
             )
         };
         let mut rows = vec![Vec::new(); positions.len()];
-        for (pair, &(i, j)) in pairs.iter().enumerate() {
-            rows[i].push((j, pair));
-            rows[j].push((i, pair));
-        }
+        scatter_in_order(
+            &mut rows,
+            &pairs,
+            |&(i, j)| [i, j],
+            |row, pair, &(i, j), slot| row.push(([j, i][slot], pair)),
+        );
         Self {
             pairs: blocks,
             rows,
@@ -171,12 +173,13 @@ fn add_block_transposed(block: &BlockFt, x: &[f64], acc: &mut [f64; FT_DOF]) {
     }
 }
 
-/// For every sphere the other spheres with some image closer than `r_c`: a periodic cell
-/// list when at least three cells of side `>= r_c` fit along every axis (then
-/// `r_c <= L/3` and only the minimum image can be that close), otherwise every pair.
-/// The cells per axis are at most `max(3, ceil(N^(1/3)))`, so the list has `O(N)` bins
-/// whatever the cell side (larger cells only add candidates, never lose a neighbour).
-pub(crate) fn neighbour_lists(
+/// For every sphere `i` the later spheres `j > i` with some image closer than `r_c` (each
+/// pair once): a periodic cell list when at least three cells of side `>= r_c` fit along
+/// every axis (then `r_c <= L/3` and only the minimum image can be that close), otherwise
+/// every pair. The cells per axis are at most `max(3, ceil(N^(1/3)))`, so the list has
+/// `O(N)` bins whatever the cell side (larger cells only add candidates, never lose a
+/// neighbour).
+pub(crate) fn later_neighbours(
     cell: &PeriodicCell,
     positions: &[Vector3<f64>],
     r_c: f64,
@@ -190,12 +193,10 @@ pub(crate) fn neighbour_lists(
         let lattice = cell.lattice_vectors(r_c + 0.5 * sides.norm());
         return (0..n)
             .map(|i| {
-                (0..n)
+                (i + 1..n)
                     .filter(|&j| {
-                        j != i && {
-                            let r = cell.minimum_image(&(positions[i] - positions[j]));
-                            lattice.iter().any(|m| (r + m).norm() < r_c)
-                        }
+                        let r = cell.minimum_image(&(positions[i] - positions[j]));
+                        lattice.iter().any(|m| (r + m).norm() < r_c)
                     })
                     .collect()
             })
@@ -226,8 +227,7 @@ pub(crate) fn neighbour_lists(
                             (c[2] + dz) % counts[2],
                         ];
                         for &j in &bins[index(other)] {
-                            if j != i
-                                && cell.minimum_image(&(positions[j] - p)).norm_squared() < rc2
+                            if j > i && cell.minimum_image(&(positions[j] - p)).norm_squared() < rc2
                             {
                                 list.push(j);
                             }
@@ -267,12 +267,13 @@ mod tests {
             let mut stored = vec![0.0; f.len()];
             real.apply_add(&f, &mut stored);
             let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
-            let lists = neighbour_lists(&cell, &x, r_c);
-            assert_eq!(real.blocks() * 2, lists.iter().map(Vec::len).sum::<usize>());
-            for (i, list) in lists.iter().enumerate() {
+            let lists = later_neighbours(&cell, &x, r_c);
+            assert_eq!(real.blocks(), lists.iter().map(Vec::len).sum::<usize>());
+            for i in 0..x.len() {
                 let mut acc = [0.0; FT_DOF];
                 add_block(&real.own, &f[6 * i..6 * i + 6], &mut acc);
-                for &j in list {
+                let earlier = (0..i).filter(|&j| lists[j].contains(&i));
+                for j in earlier.chain(lists[i].iter().copied()) {
                     let r = cell.minimum_image(&(x[i] - x[j]));
                     add_block(
                         &pair_block(&r, &lattice, xi, r_c),

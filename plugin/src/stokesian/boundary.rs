@@ -21,7 +21,7 @@ use crate::characterize::longest_distance;
 use crate::geometry::{Configuration, INTRA_BODY_OVERLAP_TOLERANCE};
 use crate::mobility::Truncation;
 use crate::periodic::{
-    choose_parameters_for, neighbour_lists, EwaldInfo, EwaldSum, PeriodicCell, PeriodicError,
+    choose_parameters_for, later_neighbours, EwaldInfo, EwaldSum, PeriodicCell, PeriodicError,
 };
 use faer::Mat;
 use nalgebra::Vector3;
@@ -177,8 +177,8 @@ pub(crate) fn lubrication_pairs(
         body_of[i] == body_of[j] && i != j && (d - (positions[j] - positions[i])).norm() < 1e-9
     };
     if cell.min_side() >= 3.0 * cutoff {
-        for (i, list) in neighbour_lists(cell, positions, cutoff).iter().enumerate() {
-            for &j in list.iter().filter(|&&j| j > i) {
+        for (i, list) in later_neighbours(cell, positions, cutoff).iter().enumerate() {
+            for &j in list {
                 let d = cell.minimum_image(&(positions[j] - positions[i]));
                 let own = own(i, j, &d);
                 if lubricate(own) {

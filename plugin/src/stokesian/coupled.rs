@@ -34,6 +34,7 @@ use crate::mobility::Truncation;
 use crate::periodic::PeriodicOperator;
 use crate::rigid::RigidMap;
 use crate::tensor::FT_DOF;
+use crate::workers::scatter_in_order;
 use nalgebra::{Matrix6, Vector6};
 use rayon::prelude::*;
 
@@ -91,13 +92,18 @@ impl NearField {
                         })
                     })
                     .collect();
-            for (s, body, block) in folded.into_iter().flatten() {
-                let blocks = &mut rigid_blocks[s];
-                match blocks.iter_mut().find(|(b, _)| *b == body) {
-                    Some((_, sum)) => *sum += block,
-                    None => blocks.push((body, block)),
-                }
-            }
+            scatter_in_order(
+                &mut rigid_blocks,
+                &folded,
+                |entries| entries.map(|(s, _, _)| s),
+                |blocks, _, entries, slot| {
+                    let (_, body, block) = entries[slot];
+                    match blocks.iter_mut().find(|(b, _)| *b == body) {
+                        Some((_, sum)) => *sum += block,
+                        None => blocks.push((body, block)),
+                    }
+                },
+            );
         }
         Self {
             pair_count: pairs.len(),

@@ -11,10 +11,23 @@
 //! fewer per cycle than forming `P^-1 (V y)`, and exact for a preconditioner that is not
 //! exactly linear (one applied in single precision). With right preconditioning that
 //! residual is the residual of the unpreconditioned system, so the tolerance means
-//! `|b - A x| / |b|`; at the end of a cycle the true residual is recomputed (one product)
-//! and the solve only stops on it.
+//! `|b - A x| / |b|`. The rotated estimate `|g_(k+1)|` is that residual's norm to rounding:
+//! every `A z_k` is computed and orthogonalised explicitly, so `A Z = V H` holds to
+//! rounding (for a preconditioner that is not exactly linear too) and
+//! `b - A x = V (beta e_1 - H y)`, of norm `|g_(k+1)|` for orthonormal `V`. The solve stops on it, without one
+//! more product, from a tolerance of [`ESTIMATE_TRUSTED_FROM`]; below that, near double
+//! precision's floor, where the two can part (the residual gap of finite precision,
+//! Greenbaum, Rozloznik & Strakos 1997, BIT 37:706), and at every restart the true
+//! residual is recomputed (one product) and the solve only stops on it.
 
 use super::solve::{SolveError, SolveInfo};
+
+/// Smallest tolerance at which a cycle's rotated residual estimate ends the solve without
+/// the true residual recomputed: four decades above double precision's `2.2e-16` times
+/// the 10-50 steps of a cycle. Measured (2026-12-25, every solve of `bench_periodic_steps
+/// --child 2000` at 1e-8 and of `bench_reused_factorisation` at 1e-10): the estimate and the
+/// recomputed residual equal in all four printed digits.
+pub const ESTIMATE_TRUSTED_FROM: f64 = 1e-11;
 
 /// Limits of a GMRES solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,7 +106,14 @@ pub fn gmres(
             b_norm,
             tolerance: options.tolerance,
         };
-        iterations += cycle.run(&mut apply, &mut precondition, &r, beta, x);
+        let (taken, estimate) = cycle.run(&mut apply, &mut precondition, &r, beta, x);
+        iterations += taken;
+        if estimate <= options.tolerance && options.tolerance >= ESTIMATE_TRUSTED_FROM {
+            return Ok(SolveInfo {
+                iterations,
+                residual: estimate,
+            });
+        }
     }
 }
 
@@ -112,7 +132,7 @@ impl Cycle {
     /// Hessenberg matrix reduced by Givens rotations as it grows, until `steps` steps, the
     /// rotated residual estimate reaching the tolerance or a breakdown; then adds the
     /// least-squares correction `Z y` to `x`. Returns the steps taken (products with `A`
-    /// in the basis).
+    /// in the basis) and the last relative residual estimate `|g_(k+1)| / |b|`.
     fn run(
         &self,
         apply: &mut impl FnMut(&[f64], &mut [f64]),
@@ -120,7 +140,7 @@ impl Cycle {
         r: &[f64],
         beta: f64,
         x: &mut [f64],
-    ) -> usize {
+    ) -> (usize, f64) {
         let n = r.len();
         let mut basis: Vec<Vec<f64>> = Vec::with_capacity(self.steps + 1);
         basis.push(r.iter().map(|v| v / beta).collect());
@@ -132,6 +152,7 @@ impl Cycle {
         // z_k = P^-1 v_k.
         let mut preconditioned: Vec<Vec<f64>> = Vec::with_capacity(self.steps);
         let mut taken = 0;
+        let mut estimate = f64::INFINITY;
         for k in 0..self.steps {
             let mut z = vec![0.0; n];
             precondition(&basis[k], &mut z);
@@ -141,7 +162,7 @@ impl Cycle {
             taken += 1;
             let (h, next_norm) = arnoldi_column(&mut w, &basis);
             hessenberg.push(rotate_column(h, &mut rotations, &mut g));
-            let estimate = g[k + 1].abs() / self.b_norm;
+            estimate = g[k + 1].abs() / self.b_norm;
             if estimate <= self.tolerance || next_norm == 0.0 {
                 break;
             }
@@ -155,7 +176,7 @@ impl Cycle {
                 *xi += yi * zi;
             }
         }
-        taken
+        (taken, estimate)
     }
 }
 
@@ -297,13 +318,57 @@ mod tests {
         let mut x = [0.0; 5];
         let info = gmres(apply_a, jacobi, &b, &mut x, &options).unwrap();
         assert!(info.residual <= 1e-10);
-        // The reported residual is the true one: recompute it.
+        // The reported residual is the true one to rounding: recompute it.
         let mut ax = [0.0; 5];
         apply_a(&x, &mut ax);
         let r: f64 = ax.iter().zip(&b).map(|(p, q)| (p - q).powi(2)).sum();
         assert!((r.sqrt() / norm(&b) - info.residual).abs() < 1e-14);
         for (xi, si) in x.iter().zip(solution) {
             assert!((xi - si).abs() < 1e-9, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn the_estimate_ends_a_solve_without_another_product_from_its_trusted_tolerance() {
+        // A nonsymmetric tridiagonal system of 60 unknowns, solved in one cycle (restart
+        // 60) from zero in fewer steps than unknowns: one product for the starting
+        // residual, one per step, and one more to recompute the residual only below
+        // ESTIMATE_TRUSTED_FROM. The true residual meets the tolerance either way; the
+        // estimate reported in place of it is that residual to within 1e-3 of itself.
+        const N: usize = 60;
+        let tridiagonal = |v: &[f64], out: &mut [f64]| {
+            for k in 0..N {
+                let below = if k > 0 { v[k - 1] } else { 0.0 };
+                let above = if k + 1 < N { v[k + 1] } else { 0.0 };
+                out[k] = 3.0 * v[k] - below - 0.5 * above;
+            }
+        };
+        let b: Vec<f64> = (0..N).map(|k| (k as f64 * 0.37).sin()).collect();
+        for (tolerance, extra) in [(1e-9, 0), (1e-14, 1)] {
+            let estimated = extra == 0;
+            let products = std::cell::Cell::new(0);
+            let counted = |v: &[f64], out: &mut [f64]| {
+                products.set(products.get() + 1);
+                tridiagonal(v, out)
+            };
+            let options = GmresOptions {
+                tolerance,
+                restart: N,
+                max_iterations: N,
+            };
+            let mut x = vec![0.0; N];
+            let info = gmres(counted, identity, &b, &mut x, &options).unwrap();
+            assert!(info.iterations < N, "{info:?}");
+            assert_eq!(products.get(), 1 + info.iterations + extra, "{info:?}");
+            let mut ax = vec![0.0; N];
+            tridiagonal(&x, &mut ax);
+            let r: f64 = ax.iter().zip(&b).map(|(p, q)| (p - q).powi(2)).sum();
+            let true_residual = r.sqrt() / norm(&b);
+            assert!(true_residual <= tolerance, "{true_residual:e} {info:?}");
+            assert!(
+                !estimated || (true_residual - info.residual).abs() <= 1e-3 * true_residual,
+                "{true_residual:e} {info:?}"
+            );
         }
     }
 

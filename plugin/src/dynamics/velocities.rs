@@ -568,8 +568,9 @@ mod tests {
         // against the dense one (Ewald sum, Cholesky). Both far fields leave entry errors up
         // to the Ewald tolerance 1e-9 of the self mobility; the lubricated pair at gap
         // 0.004 a amplifies them through the resistance's conditioning: measured 1.6e-9 of
-        // the largest speed (the same with GMRES to 1e-11), tolerance 1e-6. The contact force changes the velocities by
-        // 2.3e-3 of it, so a route that dropped it would fail.
+        // the largest speed (the same with GMRES to 1e-11), tolerance 1e-6. The contact
+        // force changes the velocities by 2.3e-3 of it, so a route that dropped it would
+        // fail.
         let body = |label: i64, centre: Vector3<f64>, offsets: Vec<Vector3<f64>>| Body {
             label,
             centre,

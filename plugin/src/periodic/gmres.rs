@@ -14,19 +14,19 @@
 //! `|b - A x| / |b|`. The rotated estimate `|g_(k+1)|` is that residual's norm to rounding:
 //! every `A z_k` is computed and orthogonalised explicitly, so `A Z = V H` holds to
 //! rounding (for a preconditioner that is not exactly linear too) and
-//! `b - A x = V (beta e_1 - H y)`, of norm `|g_(k+1)|` for orthonormal `V`. The solve stops on it, without one
-//! more product, from a tolerance of [`ESTIMATE_TRUSTED_FROM`]; below that, near double
-//! precision's floor, where the two can part (the residual gap of finite precision,
-//! Greenbaum, Rozloznik & Strakos 1997, BIT 37:706), and at every restart the true
-//! residual is recomputed (one product) and the solve only stops on it.
+//! `b - A x = V (beta e_1 - H y)`, of norm `|g_(k+1)|` for orthonormal `V`. The solve stops
+//! on it, without one more product, from a tolerance of [`ESTIMATE_TRUSTED_FROM`]; below
+//! that, near double precision's floor, where the two can part (the residual gap of finite
+//! precision, Greenbaum, Rozloznik & Strakos 1997, BIT 37:706), and at every restart the
+//! true residual is recomputed (one product) and the solve only stops on it.
 
 use super::solve::{SolveError, SolveInfo};
 
 /// Smallest tolerance at which a cycle's rotated residual estimate ends the solve without
-/// the true residual recomputed: four decades above double precision's `2.2e-16` times
-/// the 10-50 steps of a cycle. Measured (2026-12-25, every solve of `bench_periodic_steps
-/// --child 2000` at 1e-8 and of `bench_reused_factorisation` at 1e-10): the estimate and the
-/// recomputed residual equal in all four printed digits.
+/// the true residual recomputed: three decades above double precision's `2.2e-16` times
+/// the 10-50 steps of a cycle (about 1e-14). Measured (2026-12-25, every solve of
+/// `bench_periodic_steps --child 2000` at 1e-8 and of `bench_reused_factorisation` at
+/// 1e-10): the estimate and the recomputed residual equal in all four printed digits.
 pub const ESTIMATE_TRUSTED_FROM: f64 = 1e-11;
 
 /// Limits of a GMRES solve.

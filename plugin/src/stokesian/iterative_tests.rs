@@ -406,8 +406,8 @@ fn the_engines_residual_follows_the_ewald_tolerance() {
     // the far field's entry error leaves: a looser Ewald tolerance (1e-5) takes fewer
     // iterations than the default 1e-8, and its answer stays within the bound of
     // `AGREEMENT` at that tolerance, `20 (2 N tol + tol_GMRES)` (1.6e-2 here), of the dense
-    // answer at 1e-8 (measured: 5.0e-5 in 16 iterations against 8.8e-8 in 23; with GMRES two decades
-    // tighter, until 2026-12-25, 4.6e-5 in 21 against 8.6e-8 in 27).
+    // answer at 1e-8 (measured: 5.0e-5 in 16 iterations against 8.8e-8 in 23; with GMRES
+    // two decades tighter, until 2026-12-25, 4.6e-5 in 21 against 8.6e-8 in 27).
     let (config, cell) = suspension(40, 0.1, 21);
     let f = loads(config.n_bodies(), 21);
     let dense = dense_velocities(&config, cell, Model::SdFt, &f);

@@ -163,7 +163,8 @@ mod tests {
     #[test]
     fn the_area_of_many_discs_is_the_measure_of_the_points_they_cover() {
         // Twelve discs at random, crowded so that triple overlaps and holes occur: the
-        // exact area against the grid cells of spacing h whose midpoints they cover. Only
+        // exact area against the grid cells of spacing h whose midpoints they cover
+        // (`contains`, the proposal density's membership test, so a wrong one fails). Only
         // cells within h / sqrt 2 of the union's boundary can be miscounted, and that
         // boundary is part of the n circles, so the grid errs by under sqrt 2 h n 2 pi r.
         let mut rng = Rng::new(7);
@@ -177,7 +178,7 @@ mod tests {
         for i in 0..cells {
             for j in 0..cells {
                 let d = Vector2::new(-2.0 + (i as f64 + 0.5) * h, -2.0 + (j as f64 + 0.5) * h);
-                inside += usize::from(union.covering(&d) > 0);
+                inside += usize::from(union.contains(&d));
             }
         }
         let grid = inside as f64 * h * h;

@@ -52,7 +52,9 @@ impl Default for GmresOptions {
 
 /// Solves `A x = b` with `apply(v, out)` computing `out = A v` and `precondition(v, out)`
 /// computing `out = P^-1 v` (the identity for none); `x` holds the initial guess on entry
-/// and the solution on return. Non-convergence within `max_iterations` is
+/// and the solution on return. A guess whose residual is larger than `|b|` (worse than
+/// starting from zero, as a guess from another scene can be) is dropped for zero, at no
+/// extra product. Non-convergence within `max_iterations` is
 /// [`SolveError::NotConverged`] carrying the true residual reached.
 pub fn gmres(
     mut apply: impl FnMut(&[f64], &mut [f64]),
@@ -86,7 +88,12 @@ pub fn gmres(
         for ((ri, bi), ai) in r.iter_mut().zip(b).zip(&work) {
             *ri = bi - ai;
         }
-        let beta = norm(&r);
+        let mut beta = norm(&r);
+        if iterations == 0 && (beta > b_norm || beta.is_nan()) {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            r.copy_from_slice(b);
+            beta = b_norm;
+        }
         let residual = beta / b_norm;
         if residual <= options.tolerance {
             return Ok(SolveInfo {
@@ -305,6 +312,34 @@ mod tests {
         for (k, (o, vk)) in out.iter_mut().zip(v).enumerate() {
             *o = vk / A[k][k];
         }
+    }
+
+    #[test]
+    fn a_guess_worse_than_zero_is_dropped_for_zero_at_no_cost() {
+        // A guess whose residual exceeds |b| (here 100 times the solution, residual about
+        // 99 |b|) gives the solve from zero bit for bit: the same iterations, the same
+        // products (one for the starting residual, then one per step), the same x.
+        let (solution, b) = solved_problem();
+        let options = GmresOptions {
+            tolerance: 1e-10,
+            restart: 5,
+            max_iterations: 50,
+        };
+        let solve_from = |guess: [f64; 5]| {
+            let products = std::cell::Cell::new(0);
+            let counted = |v: &[f64], out: &mut [f64]| {
+                products.set(products.get() + 1);
+                apply_a(v, out);
+            };
+            let mut x = guess;
+            let info = gmres(counted, jacobi, &b, &mut x, &options).unwrap();
+            (x, info.iterations, products.get())
+        };
+        let from_zero = solve_from([0.0; 5]);
+        let from_far = solve_from(solution.map(|v| 100.0 * v));
+        assert_eq!(from_far, from_zero);
+        // A guess better than zero is kept: the exact solution needs no step.
+        assert_eq!(solve_from(solution).1, 0);
     }
 
     #[test]

@@ -327,23 +327,22 @@ fn one_sphere_in_a_periodic_cell_follows_hasimoto() {
     }
 }
 
-#[test]
-fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
-    // Periodic F/T mobility requests of `ITERATIVE_FROM_SPHERES` spheres or more are solved
-    // matrix-free (PME + GMRES). Lowering the threshold runs a small scene both ways: the
-    // answers agree to 1e-6 of the largest velocity (both Ewald sums within 1e-8 per
-    // entry, GMRES to 1e-10, amplified by at most ~20 at gaps >= 0.05, and the gaps here
-    // are >= 2 a; see stokesian/iterative_tests.rs), and the reply names the iterations.
+/// Eight doublets on a 2 x 2 x 2 lattice of sites in a 14 a cell (randomly shifted and
+/// oriented), each moved by a further random `jitter` (units of a) along every axis: an
+/// `sd-ft` periodic Mobility request under a force along -z.
+fn doublet_cell(jitter: f64) -> (easd_protocol::RequestHeader, Vec<WireEntry>) {
     let side = 14.0;
     let mut entries = Vec::new();
     let mut rng = easd::random::Rng::new(6);
+    let mut moves = easd::random::Rng::new(7);
     for b in 0..8u64 {
         // Doublets on a 2 x 2 x 2 lattice of sites, randomly shifted and oriented.
         let site = [(b & 1) as f64, ((b >> 1) & 1) as f64, ((b >> 2) & 1) as f64];
         let centre = site.map(|s| 3.5 + 7.0 * s + (rng.uniform() - 0.5));
         let axis = nalgebra::Vector3::from_fn(|_, _| rng.uniform() - 0.5).normalize();
+        let moved: [f64; 3] = std::array::from_fn(|_| jitter * (2.0 * moves.uniform() - 1.0));
         for (k, sign) in [-1.0, 1.0].into_iter().enumerate() {
-            let x = std::array::from_fn(|i| centre[i] + sign * axis[i]);
+            let x = std::array::from_fn(|i| centre[i] + moved[i] + sign * axis[i]);
             entries.push(sphere(2 * b + k as u64, b, x, [0.0, 0.0, -1e-12]));
         }
     }
@@ -352,6 +351,17 @@ fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
     request.boundary = 1;
     request.box_length = side * RADIUS;
     request.model = easd_protocol::ModelCode::SdFt as u32;
+    (request, entries)
+}
+
+#[test]
+fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
+    // Periodic F/T mobility requests of `ITERATIVE_FROM_SPHERES` spheres or more are solved
+    // matrix-free (PME + GMRES). Lowering the threshold runs a small scene both ways: the
+    // answers agree to 1e-6 of the largest velocity (both Ewald sums within 1e-8 per
+    // entry, GMRES to 1e-10, amplified by at most ~20 at gaps >= 0.05, and the gaps here
+    // are >= 2 a; see stokesian/iterative_tests.rs), and the reply names the iterations.
+    let (request, entries) = doublet_cell(0.0);
     let (mut iterative, mut dense) = (Vec::new(), Vec::new());
     let reply =
         easd::service::Engine::with_iterative_from(1).handle(&request, &entries, &mut iterative);
@@ -397,6 +407,74 @@ fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
             );
         }
     }
+}
+
+/// The GMRES iterations a matrix-free Mobility reply reports.
+fn gmres_iterations(reply: &easd::service::Reply) -> usize {
+    let message = reply.header.message_text();
+    let count = message
+        .split("matrix-free periodic solve: ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok());
+    count.unwrap_or_else(|| panic!("no GMRES iterations in {message:?}"))
+}
+
+#[test]
+fn a_scenes_next_matrix_free_request_starts_from_its_last_solution() {
+    // The engine keeps a scene's latest matrix-free solutions for its next request
+    // (service/carried_solves.rs): the same request again needs no GMRES iteration and
+    // gives the same bits; the scene moved by up to 0.02 a needs fewer iterations than
+    // from zero, with the cold answer to 1e-6 of the largest velocity (both within the
+    // GMRES tolerance 1e-8 of the same system, amplified as in the test above). Other
+    // sphere ids, or an engine that carries nothing, start from zero.
+    let run = |engine: &easd::service::Engine, (request, entries): &(_, Vec<WireEntry>)| {
+        let mut out = Vec::new();
+        let reply = engine.handle(request, entries, &mut out);
+        assert_eq!(
+            reply.header.status,
+            Status::Ok as u32,
+            "{}",
+            reply.header.message_text()
+        );
+        (gmres_iterations(&reply), out)
+    };
+    let (start, moved) = (doublet_cell(0.0), doublet_cell(0.02));
+    let engine = easd::service::Engine::with_iterative_from(1);
+    let (cold, first) = run(&engine, &start);
+    assert!(cold > 3, "{cold} iterations from zero");
+    let (again, repeated) = run(&engine, &start);
+    assert_eq!(again, 0);
+    assert_eq!(repeated, first);
+    let (warm, warm_answer) = run(&engine, &moved);
+    let (cold_moved, cold_answer) = run(&easd::service::Engine::with_iterative_from(1), &moved);
+    assert!(
+        warm < cold_moved,
+        "{warm} warm against {cold_moved} from zero"
+    );
+    let scale = cold_answer
+        .iter()
+        .flat_map(|e| e.velocity)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for (w, c) in warm_answer.iter().zip(&cold_answer) {
+        for k in 0..3 {
+            let off = relative(w.velocity[k], c.velocity[k], scale);
+            assert!(off < 1e-6, "entry {}: {off:e}", c.id);
+        }
+    }
+    // The same geometry under other sphere ids is another scene.
+    let (request, mut renamed) = moved.clone();
+    for e in renamed
+        .iter_mut()
+        .filter(|e| e.kind == EntryKind::Sphere as u32)
+    {
+        e.id += 100;
+    }
+    assert_eq!(run(&engine, &(request, renamed)).0, cold_moved);
+    let mut fresh = easd::service::Engine::with_iterative_from(1);
+    fresh.set_carry_solves(false);
+    assert_eq!(run(&fresh, &start), (cold, first.clone()));
+    assert_eq!(run(&fresh, &start), (cold, first));
 }
 
 #[test]

@@ -594,6 +594,7 @@ fn serve_command(args: &ServeArgs) -> Result<String, CliError> {
         allow_remote_shutdown: args.allow_remote_shutdown,
         wall_budget: std::time::Duration::from_secs_f64(args.max_request_seconds),
         workers,
+        fresh_solves: args.fresh_solves,
     };
     let summary = crate::service::serve_with(&args.service, &options)?;
     Ok(serde_json::json!({

@@ -61,6 +61,12 @@ pub struct ServeArgs {
     /// at least 4); a host's own requests run one at a time.
     #[arg(long)]
     pub workers: Option<usize>,
+    /// Start every matrix-free periodic solve from zero: answers then never depend on
+    /// earlier requests, which otherwise start a scene's solves from its previous
+    /// request's solutions (same answer within the GMRES tolerance, a fraction of the
+    /// cost of a solve from zero).
+    #[arg(long)]
+    pub fresh_solves: bool,
 }
 
 /// `easd collide`.

@@ -42,7 +42,7 @@ use super::options::{validate, AdvanceOptions, OnContact};
 use super::report::{AdvanceReport, ContactEvent, ContactOutcome, DynamicsError};
 use super::scene::Scene;
 use super::steppers::{adams, bs32, cf4, euler, Eval, Step};
-use super::velocities::{poses, prepare, twists_at, WarmStart};
+use super::velocities::{poses, prepare, twists_at, SolveMemory, WarmStart};
 use crate::geometry::GeometryError;
 use crate::periodic::{PeriodicCell, PeriodicError};
 use crate::stokesian::SdError;
@@ -76,7 +76,27 @@ pub fn advance_observed(
     scene: &mut Scene,
     duration: f64,
     options: &AdvanceOptions,
-    mut observer: impl FnMut(&Scene, &[Twist]) -> ControlFlow<()>,
+    observer: impl FnMut(&Scene, &[Twist]) -> ControlFlow<()>,
+) -> Result<AdvanceReport, DynamicsError> {
+    advance_observed_with(
+        scene,
+        duration,
+        options,
+        &mut SolveMemory::default(),
+        observer,
+    )
+}
+
+/// [`advance_observed`] whose matrix-free solves start from `memory` (the solutions a
+/// previous call of the same scene left, [`SolveMemory`]) and leave the latest there, so
+/// that a host advancing a periodic cell one call at a time pays what the later steps of
+/// one call pay. Dense solves ignore it.
+pub fn advance_observed_with(
+    scene: &mut Scene,
+    duration: f64,
+    options: &AdvanceOptions,
+    memory: &mut SolveMemory,
+    observer: impl FnMut(&Scene, &[Twist]) -> ControlFlow<()>,
 ) -> Result<AdvanceReport, DynamicsError> {
     validate(duration, options)?;
     scene.validate()?;
@@ -92,41 +112,56 @@ pub fn advance_observed(
             min_gap: f64::INFINITY,
             ..AdvanceReport::default()
         },
-        warm: WarmStart::default(),
+        warm: WarmStart::continuing(memory),
     };
-    let start = scene.time;
-    let t_end = start + duration;
-    if run.contacts_now(scene)?.is_break() {
-        return Ok(run.finish(scene, start));
+    let outcome = run.drive(scene, duration, observer);
+    run.warm.keep_in(memory);
+    outcome
+}
+
+impl Run<'_> {
+    /// The steps of [`advance_observed_with`] after its checks.
+    fn drive(
+        &mut self,
+        scene: &mut Scene,
+        duration: f64,
+        mut observer: impl FnMut(&Scene, &[Twist]) -> ControlFlow<()>,
+    ) -> Result<AdvanceReport, DynamicsError> {
+        let options = self.o;
+        let start = scene.time;
+        let t_end = start + duration;
+        if self.contacts_now(scene)?.is_break() {
+            return Ok(self.finish(scene, start));
+        }
+        prepare(scene, &options.sd, options.coupling)?;
+        let mut f0 = self.eval(scene, &poses(scene))?;
+        while let Some((h, last)) = next_step(scene, options, t_end) {
+            let Some((step, end, theta)) = self.attempt(scene, &f0, h)? else {
+                continue;
+            };
+            let time = if theta == 1.0 && last {
+                t_end
+            } else {
+                scene.time + h * theta
+            };
+            self.accept(scene, &step, (&f0, &end), h, theta, time);
+            f0 = end;
+            let events = self.report.events.len();
+            if self.contacts_now(scene)?.is_break() {
+                return Ok(self.finish(scene, start));
+            }
+            // A merge changes the bodies, a bounce adds contact forces: new velocities.
+            if self.report.events.len() != events {
+                prepare(scene, &options.sd, options.coupling)?;
+                f0 = self.eval(scene, &poses(scene))?;
+            }
+            if observer(scene, &f0).is_break() {
+                self.report.stopped = true;
+                return Ok(self.finish(scene, start));
+            }
+        }
+        Ok(self.finish(scene, start))
     }
-    prepare(scene, &options.sd, options.coupling)?;
-    let mut f0 = run.eval(scene, &poses(scene))?;
-    while let Some((h, last)) = next_step(scene, options, t_end) {
-        let Some((step, end, theta)) = run.attempt(scene, &f0, h)? else {
-            continue;
-        };
-        let time = if theta == 1.0 && last {
-            t_end
-        } else {
-            scene.time + h * theta
-        };
-        run.accept(scene, &step, (&f0, &end), h, theta, time);
-        f0 = end;
-        let events = run.report.events.len();
-        if run.contacts_now(scene)?.is_break() {
-            return Ok(run.finish(scene, start));
-        }
-        // A merge changes the bodies, a bounce adds contact forces: new velocities.
-        if run.report.events.len() != events {
-            prepare(scene, &options.sd, options.coupling)?;
-            f0 = run.eval(scene, &poses(scene))?;
-        }
-        if observer(scene, &f0).is_break() {
-            run.report.stopped = true;
-            return Ok(run.finish(scene, start));
-        }
-    }
-    Ok(run.finish(scene, start))
 }
 
 /// The next step from `scene.time` towards `t_end`: its length (`dt`, or the adaptive

@@ -50,7 +50,9 @@ mod terminal;
 mod trimers;
 mod velocities;
 
-pub use advance::{advance, advance_observed, CONTACT_PRECISION, LOCATE_TOLERANCE};
+pub use advance::{
+    advance, advance_observed, advance_observed_with, CONTACT_PRECISION, LOCATE_TOLERANCE,
+};
 pub use body_frame::BodyFrameMobility;
 pub use body_ladder::DEFAULT_NEAR_GAP;
 pub use integrators::{Integrator, UnknownIntegrator};
@@ -73,4 +75,4 @@ pub use terminal::{
     TURN_PER_STEP,
 };
 pub use trimers::{inclination_deg, linear_trimer, TrimerScene};
-pub use velocities::body_velocities;
+pub use velocities::{body_velocities, body_velocities_with, SolveMemory};

@@ -19,13 +19,14 @@
 //! velocities, `<U> = sum_b n_b V_b / N`, in the frame of zero volume flux of the periodic
 //! far field (the `k = 0` mode is left out; docs/periodic.md).
 
-use super::advance::advance_observed;
+use super::advance::advance_observed_with;
 use super::lie::Twist;
 use super::options::{AdvanceOptions, BodyCoupling, OnContact};
 use super::report::ContactEvent;
 use super::scene::Scene;
 use super::settling::{default_dt, SettleError, SettleOptions, DEFAULT_T_END};
 use super::stop_rule::{FALLBACK_WINDOW, MIN_WINDOW_STEPS};
+use super::velocities::{body_velocities_with, SolveMemory};
 use crate::geometry::Configuration;
 use crate::periodic::PeriodicCell;
 use crate::stokesian::Boundary;
@@ -202,16 +203,20 @@ pub fn settle_in_cell(
         .iter()
         .map(|b| b.bounding_radius())
         .fold(0.0, f64::max);
-    let first = super::velocities::body_velocities(&mut scene, &o.sd, BodyCoupling::Dense)?;
+    // One memory for the three: the advance starts where the first solve ended, the last
+    // velocities where the advance's last solve did (matrix-free cells, `SolveMemory`).
+    let mut memory = SolveMemory::default();
+    let first = body_velocities_with(&mut scene, &o.sd, BodyCoupling::Dense, &mut memory)?;
     let mut samples = vec![sample(&scene, &first)];
     let mut last_twists = first;
     let mut t_stationary = None;
     let steps = (t_end / dt).round();
     let start = scene.time;
-    let report = advance_observed(
+    let report = advance_observed_with(
         &mut scene,
         steps * dt,
         &cell_advance_options(o, dt),
+        &mut memory,
         |scene, twists| {
             samples.push(sample(scene, twists));
             last_twists.clear();
@@ -224,7 +229,7 @@ pub fn settle_in_cell(
         },
     )?;
     if last_twists.len() != scene.bodies.len() {
-        last_twists = super::velocities::body_velocities(&mut scene, &o.sd, BodyCoupling::Dense)?;
+        last_twists = body_velocities_with(&mut scene, &o.sd, BodyCoupling::Dense, &mut memory)?;
     }
     let mean = samples.last().map_or(Vector3::zeros(), |s| s.mean);
     Ok(CellSettleSummary {

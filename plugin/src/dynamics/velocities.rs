@@ -19,10 +19,11 @@ use super::report::DynamicsError;
 use super::scene::{Body, Scene};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
+use crate::periodic::PeriodicCell;
 use crate::stokesian::{
-    Boundary, FactoredReference, IterativeSd, IterativeSdOptions, SdError, SdOptions,
-    SequenceMobility, SolutionHistory, StokesianSystem, ITERATIVE_FROM_SPHERES,
-    REUSE_FROM_UNKNOWNS,
+    Boundary, FactoredReference, IterativeSd, IterativeSdError, IterativeSdOptions,
+    IterativeSolution, SdError, SdOptions, SequenceMobility, SolutionHistory, StokesianSystem,
+    ITERATIVE_FROM_SPHERES, REUSE_FROM_UNKNOWNS,
 };
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -116,12 +117,73 @@ pub(crate) fn poses(scene: &Scene) -> Vec<Pose> {
 /// ([`SequenceMobility`]); and the work spent.
 #[derive(Default)]
 pub(crate) struct WarmStart {
-    solved: SolutionHistory,
+    memory: SolveMemory,
     reference: Option<FactoredReference>,
     /// GMRES iterations of every iterative solve so far.
     pub(crate) iterations: usize,
     /// Dense far-field factorisations so far.
     pub(crate) factorisations: usize,
+}
+
+impl WarmStart {
+    /// A warm start that goes on from `memory`'s solutions (leaving it empty until
+    /// [`Self::keep_in`]).
+    pub(crate) fn continuing(memory: &mut SolveMemory) -> Self {
+        Self {
+            memory: std::mem::take(memory),
+            ..Self::default()
+        }
+    }
+
+    /// Leaves the latest solutions in `memory` for the next call.
+    pub(crate) fn keep_in(&mut self, memory: &mut SolveMemory) {
+        *memory = std::mem::take(&mut self.memory);
+    }
+}
+
+/// The matrix-free solves' latest solutions (the coupled system's unknowns at the last few
+/// configurations solved, `stokesian/solution_history.rs`), carried from one call to the
+/// next of the same scene: [`super::advance_observed_with`] and [`body_velocities_with`]
+/// start their periodic matrix-free solves ([`ITERATIVE_FROM_SPHERES`] spheres or more, F/T
+/// model) from them extrapolated to the new configuration, and leave theirs. The stop test is the same
+/// whatever the start (`|b - A x| <= tol |b|`), so an answer differs from a fresh memory's
+/// only within the GMRES tolerance, and a start worse than zero is dropped (GMRES). Dense
+/// solves neither read nor write it: every free-space answer is the same bits with any
+/// memory.
+#[derive(Default)]
+pub struct SolveMemory {
+    solved: SolutionHistory,
+    iterations: usize,
+}
+
+impl SolveMemory {
+    /// Whether no solution is held (nothing was solved matrix-free).
+    pub fn is_empty(&self) -> bool {
+        self.solved.is_empty()
+    }
+
+    /// GMRES iterations of every solve made through this memory so far.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// `sd`'s solution under `external` (`[F, T]` per body), started from the held
+    /// solutions extrapolated to the sphere centres `centres` (moves by minimum image in
+    /// `cell`: a body wrapped into the cell has not moved), then held.
+    pub(crate) fn solve(
+        &mut self,
+        sd: &IterativeSd,
+        centres: &[Vector3<f64>],
+        cell: &PeriodicCell,
+        external: &[f64],
+    ) -> Result<IterativeSolution, IterativeSdError> {
+        let moved = |p: &Vector3<f64>, q: &Vector3<f64>| cell.minimum_image(&(p - q));
+        let guess = self.solved.guess(centres, sd.unknowns(), moved);
+        let solution = sd.solve_from(external, guess.as_deref())?;
+        self.iterations += solution.info.iterations;
+        self.solved.push(centres, &solution.unknowns);
+        Ok(solution)
+    }
 }
 
 /// Velocities of the scene's bodies if they stood at `poses` (the scene's geometry and
@@ -221,7 +283,7 @@ fn full_twists_from(
         .map(|b| !scene.held.contains(&b.label))
         .collect();
     let mut mobility = SceneMobility::new(&config, sd, iterative_from, &free, warm)?;
-    let mut xi = mobility.solve_warm(&DVector::from_vec(external), &config, sd, warm)?;
+    let mut xi = mobility.solve_warm(&DVector::from_vec(external), &config, warm)?;
     let rows = contact_rows(scene, &config, &centroids, contact_distance, sd);
     if !rows.is_empty() {
         xi += constraint_correction(&mut mobility, &xi, &rows)?;
@@ -265,7 +327,7 @@ enum SceneMobility {
     /// the matrix-free solve (PME far field, sparse lubrication, GMRES to
     /// [`crate::stokesian::RESIDUAL_PER_EWALD_TOLERANCE`] times the Ewald tolerance), which needs memory and time per product linear in `N` (times
     /// `log N`) where the dense solve needs `N^2` and `N^3`.
-    Iterative(Box<IterativeSd>),
+    Iterative(Box<IterativeSd>, PeriodicCell),
 }
 
 impl SceneMobility {
@@ -287,7 +349,7 @@ impl SceneMobility {
         ) {
             let options = IterativeSdOptions::in_place_of_dense(sd.model, sd.near_field, tolerance);
             let solve = IterativeSd::new(config, cell, &options)?;
-            return Ok(Self::Iterative(Box::new(solve)));
+            return Ok(Self::Iterative(Box::new(solve), cell));
         }
         let all_free = free.iter().all(|&f| f);
         let unknowns = config.len() * sd.model.truncation().dof();
@@ -320,21 +382,13 @@ impl SceneMobility {
         &mut self,
         load: &DVector<f64>,
         config: &Configuration,
-        sd: &SdOptions,
         warm: &mut WarmStart,
     ) -> Result<DVector<f64>, DynamicsError> {
         match self {
-            Self::Iterative(solve) => {
-                let centres = config.positions();
-                // A body wrapped into the cell has not moved: moves are minimum images.
-                let moved = |p: &Vector3<f64>, q: &Vector3<f64>| match sd.boundary {
-                    Boundary::Periodic { cell, .. } => cell.minimum_image(&(p - q)),
-                    Boundary::Free => p - q,
-                };
-                let guess = warm.solved.guess(centres, solve.unknowns(), moved);
-                let solution = solve.solve_from(load.as_slice(), guess.as_deref())?;
+            Self::Iterative(solve, cell) => {
+                let memory = &mut warm.memory;
+                let solution = memory.solve(solve, config.positions(), cell, load.as_slice())?;
                 warm.iterations += solution.info.iterations;
-                warm.solved.push(centres, &solution.unknowns);
                 Ok(DVector::from_vec(solution.xi))
             }
             _ => self.solve(load),
@@ -358,7 +412,7 @@ impl SceneMobility {
             }
             Self::Reused(sequence) => Ok(DVector::from_vec(sequence.solve(load.as_slice())?)),
             Self::Dense(cholesky) => Ok(cholesky.solve(load)),
-            Self::Iterative(solve) => {
+            Self::Iterative(solve, _) => {
                 let (xi, _) = solve.body_velocities(load.as_slice())?;
                 Ok(DVector::from_vec(xi))
             }
@@ -481,18 +535,34 @@ pub fn body_velocities(
     sd: &SdOptions,
     coupling: BodyCoupling,
 ) -> Result<Vec<Twist>, DynamicsError> {
+    body_velocities_with(scene, sd, coupling, &mut SolveMemory::default())
+}
+
+/// [`body_velocities`] whose matrix-free solve starts from `memory` and leaves its solution
+/// there ([`SolveMemory`]): after an [`super::advance_observed_with`] of the same memory,
+/// the velocities of the state reached cost about one product (its last solve was at that
+/// state) instead of a solve from zero.
+pub fn body_velocities_with(
+    scene: &mut Scene,
+    sd: &SdOptions,
+    coupling: BodyCoupling,
+    memory: &mut SolveMemory,
+) -> Result<Vec<Twist>, DynamicsError> {
     scene.validate()?;
     if let Some(cell) = super::cell::cell_of(sd) {
         super::cell::check_scene(scene, &cell)?;
     }
     prepare(scene, sd, coupling)?;
-    twists_at(
+    let mut warm = WarmStart::continuing(memory);
+    let twists = twists_at(
         scene,
         &poses(scene),
         sd,
         super::options::DEFAULT_CONTACT_DISTANCE,
-        &mut WarmStart::default(),
-    )
+        &mut warm,
+    );
+    warm.keep_in(memory);
+    twists
 }
 
 #[cfg(test)]
@@ -619,8 +689,69 @@ mod tests {
         .unwrap();
         assert!(matches!(
             SceneMobility::new(&config, &sd, 0, &[true; 3], &mut cold()).unwrap(),
-            SceneMobility::Iterative(_)
+            SceneMobility::Iterative(..)
         ));
+    }
+
+    #[test]
+    fn a_call_continued_from_the_last_ones_memory_starts_where_it_ended() {
+        // A host advancing a cell one step per call: 1 000 single spheres
+        // (ITERATIVE_FROM_SPHERES, so every evaluation is the matrix-free solve) at volume
+        // fraction 0.02, rpy-ft at Ewald 1e-6 (GMRES to 1e-6), settling under one force.
+        // The second call with the first one's memory takes fewer GMRES iterations than with
+        // a fresh memory and reaches the same state, and the velocities of that state from
+        // the memory are a fresh solve's, within what the tolerance leaves (1e-6 of the
+        // residual, times the conditioning of a dilute suspension, below 10).
+        let n = ITERATIVE_FROM_SPHERES;
+        let side = (n as f64 * 4.0 * std::f64::consts::PI / 3.0 / 0.02).cbrt();
+        let cell = crate::periodic::PeriodicCell::cubic(side).unwrap();
+        let centres = crate::periodic::random_suspension(n, &cell, 0.5, 3).unwrap();
+        let labels: Vec<i64> = (0..n as i64).collect();
+        let mut scene =
+            Scene::from_configuration(&Configuration::new(centres, &labels).unwrap()).unwrap();
+        scene.force_per_sphere = Vector3::new(0.0, -1.0, 0.0);
+        let mut sd = periodic(side);
+        sd.boundary = Boundary::Periodic {
+            cell,
+            tolerance: 1e-6,
+        };
+        let options = crate::dynamics::AdvanceOptions {
+            dt: 0.5,
+            sd,
+            ..Default::default()
+        };
+        let step = |scene: &mut Scene, memory: &mut SolveMemory| {
+            crate::dynamics::advance_observed_with(scene, 0.5, &options, memory, |_, _| {
+                std::ops::ControlFlow::Continue(())
+            })
+            .unwrap()
+        };
+        let mut memory = SolveMemory::default();
+        step(&mut scene, &mut memory);
+        assert!(!memory.is_empty());
+        let (mut warm_scene, mut cold_scene) = (scene.clone(), scene);
+        let warm = step(&mut warm_scene, &mut memory);
+        let cold = step(&mut cold_scene, &mut SolveMemory::default());
+        assert!(
+            warm.linear_iterations < cold.linear_iterations,
+            "{} warm against {} from zero",
+            warm.linear_iterations,
+            cold.linear_iterations
+        );
+        let bound = 1e-5;
+        let moved = |s: &Scene| s.bodies.iter().map(|b| b.centre).collect::<Vec<_>>();
+        for (w, c) in moved(&warm_scene).iter().zip(moved(&cold_scene)) {
+            assert!((w - c).norm() < bound * options.dt, "{w} {c}");
+        }
+        let coupling = BodyCoupling::Dense;
+        let remembered = body_velocities_with(&mut warm_scene, &sd, coupling, &mut memory);
+        let fresh = body_velocities(&mut warm_scene, &sd, coupling).unwrap();
+        for (r, f) in remembered.unwrap().iter().zip(&fresh) {
+            assert!(
+                (r.v - f.v).norm() < bound && (r.w - f.w).norm() < bound,
+                "{r:?} {f:?}"
+            );
+        }
     }
 
     #[test]

@@ -16,8 +16,8 @@
 use super::engine::Watch;
 use super::scene_loads::{iterative_error, map_geometry_error, sd_error};
 use crate::dynamics::{
-    advance_observed, body_velocities, AdvanceOptions, BodyCoupling, ContactOutcome, DynamicsError,
-    Integrator, OnContact as EngineOnContact, Scene as DynamicScene,
+    advance_observed_with, body_velocities_with, AdvanceOptions, BodyCoupling, ContactOutcome,
+    DynamicsError, Integrator, OnContact as EngineOnContact, Scene as DynamicScene, SolveMemory,
 };
 use crate::stokesian::{Boundary, SdOptions};
 use easd_protocol::units::Scales;
@@ -34,7 +34,10 @@ const DEFAULT_STEP_DISPLACEMENT: f64 = 0.05;
 /// Advances the scene and writes the new state (spheres with their new body ids, then the
 /// surviving bodies) with the velocities of the new state. `watch` is asked after every
 /// step; when it stops the run, the answer is the state reached with status Warning
-/// (with zero velocities when its host left: that answer is never sent).
+/// (with zero velocities when its host left: that answer is never sent). The matrix-free
+/// solves start from `memory` and leave their latest solution there (the velocities of
+/// the state reached, [`crate::dynamics::SolveMemory`]).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn answer_advance(
     scene: &ValidatedScene,
     config: &crate::geometry::Configuration,
@@ -43,6 +46,7 @@ pub(super) fn answer_advance(
     out: &mut Vec<WireEntry>,
     header: &mut ResponseHeader,
     watch: &Watch,
+    memory: &mut SolveMemory,
 ) -> Result<(), ProtocolError> {
     let unsupported = |what: &str| ProtocolError::new(ErrorCode::Unsupported, what.to_owned());
     let force = scene.sphere_force[0];
@@ -67,7 +71,11 @@ pub(super) fn answer_advance(
     Watch::check_plan(scene.step.duration, options.dt)?;
     let mut stopped = None;
     let mut steps = 0u64;
-    let outcome = advance_observed(&mut dynamic, scene.step.duration, &options, |_, _| {
+    // The run's last matrix-free solve is at the state reached: the velocities written
+    // with it start there (about one product instead of a solve from zero).
+    let duration = scene.step.duration;
+    let iterations_before = memory.iterations();
+    let outcome = advance_observed_with(&mut dynamic, duration, &options, memory, |_, _| {
         steps += 1;
         stopped = watch.stop_reason(steps);
         match stopped {
@@ -88,7 +96,7 @@ pub(super) fn answer_advance(
                 "{error}; the entries hold the last accepted state"
             ));
             header.time_reached = dynamic.time;
-            write_state(scene, &mut dynamic, &sd, request, out, false)?;
+            write_state(scene, &mut dynamic, &sd, request, out, None)?;
             return Ok(());
         }
         Err(error) => return Err(dynamics_error(error, scene)),
@@ -104,7 +112,18 @@ pub(super) fn answer_advance(
     }
     push_contacts(header, scene, &report.events);
     // Nobody reads the answer of a host that left: no final velocity evaluation.
-    write_state(scene, &mut dynamic, &sd, request, out, !watch.abandoned())
+    let velocities = (!watch.abandoned()).then_some(&mut *memory);
+    write_state(scene, &mut dynamic, &sd, request, out, velocities)?;
+    if !memory.is_empty() {
+        let solved = memory.iterations() - iterations_before;
+        let note = format!("matrix-free periodic solves: {solved} GMRES iterations");
+        let message = match header.message_text() {
+            text if text.is_empty() => note,
+            text => format!("{text}; {note}"),
+        };
+        header.set_message(&message);
+    }
+    Ok(())
 }
 
 /// The engine's step options for an Advance request: its integrator, its `dt` (or one that
@@ -197,21 +216,22 @@ fn push_contacts(
     }
 }
 
-/// Writes spheres (new positions and body ids) and surviving bodies. A merged body keeps
-/// the smaller label, i.e. the earlier body entry, and that entry's host id.
+/// Writes spheres (new positions and body ids) and surviving bodies, with their velocities
+/// when `velocities` holds the run's solve memory (else zero). A merged body keeps the
+/// smaller label, i.e. the earlier body entry, and that entry's host id.
 fn write_state(
     scene: &ValidatedScene,
     dynamic: &mut DynamicScene,
     sd: &SdOptions,
     request: &[WireEntry],
     out: &mut Vec<WireEntry>,
-    with_velocities: bool,
+    velocities: Option<&mut SolveMemory>,
 ) -> Result<(), ProtocolError> {
     let scales: Scales = scene.scales;
     let a = scales.radius;
-    let twists = if with_velocities {
+    let twists = if let Some(memory) = velocities {
         Some(
-            body_velocities(dynamic, sd, BodyCoupling::Dense).map_err(|e| match e {
+            body_velocities_with(dynamic, sd, BodyCoupling::Dense, memory).map_err(|e| match e {
                 DynamicsError::Input(m) => ProtocolError::new(
                     ErrorCode::NonFinite,
                     format!("the state reached is not finite ({m}): a step of dt under these forces leaves the range of f64; send a smaller dt or force"),

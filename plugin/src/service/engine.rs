@@ -10,10 +10,11 @@
 
 use super::advance::answer_advance;
 use super::body_cache::BodyCache;
+use super::carried_solves::{CarriedSolves, SceneKey};
 use super::scene_loads::{
     external_loads, iterative_error, map_geometry_error, model_for, per_body, sd_error,
 };
-use crate::dynamics::{settle, SettleOptions, DEFAULT_DT, MIN_WINDOW_STEPS};
+use crate::dynamics::{settle, SettleOptions, SolveMemory, DEFAULT_DT, MIN_WINDOW_STEPS};
 use crate::geometry::Configuration;
 use crate::mobility::Truncation;
 use crate::periodic::PeriodicCell;
@@ -74,12 +75,16 @@ impl Reply {
 pub use crate::stokesian::ITERATIVE_FROM_SPHERES;
 
 /// The engine behind a service: stateless apart from its cache of single-body
-/// resistances, keyed by body-frame geometry (never by host labels). One engine serves
-/// every worker of a service at once (`&self`; the cache is behind a lock held only to
-/// look up or insert), and an answer never depends on what the cache holds (a cached
-/// body is built from its key's offsets, so a hit and a miss give the same bits).
+/// resistances, keyed by body-frame geometry (never by host labels), and the latest
+/// matrix-free solutions of the last scene (`service/carried_solves.rs`). One engine serves
+/// every worker of a service at once (`&self`; both are behind locks held only to look up
+/// or insert). An answer never depends on what the body cache holds (a cached body is
+/// built from its key's offsets, so a hit and a miss give the same bits); a matrix-free
+/// periodic answer depends on the carried solutions only within the GMRES tolerance,
+/// and not at all after [`Engine::set_carry_solves`]`(false)`.
 pub struct Engine {
     cache: Mutex<BodyCache>,
+    solves: CarriedSolves,
     iterative_from: usize,
     wall_budget: Duration,
 }
@@ -170,6 +175,7 @@ impl Engine {
     pub fn with_iterative_from(spheres: usize) -> Self {
         Self {
             cache: Mutex::new(BodyCache::default()),
+            solves: CarriedSolves::new(true),
             iterative_from: spheres,
             wall_budget: Duration::from_secs_f64(DEFAULT_WALL_BUDGET_S),
         }
@@ -179,6 +185,13 @@ impl Engine {
     /// advance still running then stops at the next step with status Warning.
     pub fn set_wall_budget(&mut self, budget: Duration) {
         self.wall_budget = budget;
+    }
+
+    /// Whether matrix-free solves start from the previous request's solutions of the same
+    /// scene (default true; `service/carried_solves.rs`, docs/protocol.md). False makes every answer the same
+    /// bits whatever the requests before it (`easd serve --fresh-solves`).
+    pub fn set_carry_solves(&mut self, carry: bool) {
+        self.solves = CarriedSolves::new(carry);
     }
 
     /// Answers one request; `out` receives the response entries. Never panics: a failure
@@ -287,7 +300,10 @@ impl Engine {
                 write_entries(&scene, &config, entries, &none, out);
             }
             RequestKind::Mobility => {
-                let solution = self.mobility(&scene, &config, &options, header)?;
+                let key = SceneKey::of(&scene, model);
+                let mut memory = self.solves.take(&key);
+                let solution = self.mobility(&scene, &config, &options, header, &mut memory)?;
+                self.solves.keep(key, memory);
                 write_entries(&scene, &config, entries, &solution, out);
             }
             RequestKind::Resistance => {
@@ -305,7 +321,20 @@ impl Engine {
                 characterise(&scene, &config, model, entries, out, header)?
             }
             RequestKind::Advance => {
-                answer_advance(&scene, &config, &options, entries, out, header, watch)?
+                let key = SceneKey::of(&scene, model);
+                let mut memory = self.solves.take(&key);
+                let answered = answer_advance(
+                    &scene,
+                    &config,
+                    &options,
+                    entries,
+                    out,
+                    header,
+                    watch,
+                    &mut memory,
+                );
+                self.solves.keep(key, memory);
+                answered?
             }
             RequestKind::Hello | RequestKind::Shutdown => unreachable!("answered above"),
         }
@@ -313,13 +342,15 @@ impl Engine {
     }
 
     /// The Mobility answer: one body in free space from the body cache, a large periodic
-    /// F/T scene by the iterative solve, anything else by the dense SD system.
+    /// F/T scene by the iterative solve (started from `memory`), anything else by the
+    /// dense SD system.
     fn mobility(
         &self,
         scene: &ValidatedScene,
         config: &Configuration,
         options: &SdOptions,
         header: &mut ResponseHeader,
+        memory: &mut SolveMemory,
     ) -> Result<Solution, ProtocolError> {
         let model = options.model;
         let periodic = scene.boundary == BoundaryCode::Periodic;
@@ -331,7 +362,7 @@ impl Engine {
             model.truncation(),
             config.len() >= self.iterative_from,
         ) {
-            iterative_mobility(config, cell, model, &external, header)?
+            iterative_mobility(config, cell, model, &external, header, memory)?
         } else {
             let system = system(config, options, header)?;
             let xi = system.body_velocities(&external).map_err(sd_error)?;
@@ -376,19 +407,23 @@ fn boundary_for(scene: &ValidatedScene) -> Result<Boundary, ProtocolError> {
     }
 }
 
-/// The periodic mobility problem solved matrix-free; the response message reports the
-/// GMRES iterations and residual (and the scene's warnings, with a Warning status).
+/// The periodic mobility problem solved matrix-free from `memory`'s solutions (which it
+/// then holds this one); the response message reports the GMRES iterations and residual
+/// (and the scene's warnings, with a Warning status).
 fn iterative_mobility(
     config: &Configuration,
     cell: PeriodicCell,
     model: Model,
     external: &[f64],
     header: &mut ResponseHeader,
+    memory: &mut SolveMemory,
 ) -> Result<Solution, ProtocolError> {
     let options =
         IterativeSdOptions::in_place_of_dense(model, NearFieldOptions::default(), EWALD_TOLERANCE);
     let sd = IterativeSd::new(config, cell, &options).map_err(iterative_error)?;
-    let solution = sd.solve(external).map_err(iterative_error)?;
+    let solution = memory
+        .solve(&sd, config.positions(), &cell, external)
+        .map_err(iterative_error)?;
     let mut message = format!(
         "matrix-free periodic solve: {} GMRES iterations, relative residual {:.1e}",
         solution.info.iterations, solution.info.residual

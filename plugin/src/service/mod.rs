@@ -3,6 +3,7 @@
 
 mod advance;
 mod body_cache;
+mod carried_solves;
 mod engine;
 mod pool;
 mod scene_loads;

@@ -73,6 +73,10 @@ pub struct ServeOptions {
     /// [`default_workers`]). Each running request may use up to the engine's dense
     /// budget of memory.
     pub workers: usize,
+    /// Start every matrix-free solve from zero, never from the previous request's
+    /// solutions of the same scene ([`Engine::set_carry_solves`]): every answer the same
+    /// bits whatever came before, at the cost of a cold solve per request.
+    pub fresh_solves: bool,
 }
 
 impl Default for ServeOptions {
@@ -81,6 +85,7 @@ impl Default for ServeOptions {
             allow_remote_shutdown: false,
             wall_budget: Duration::from_secs_f64(DEFAULT_WALL_BUDGET_S),
             workers: default_workers(),
+            fresh_solves: false,
         }
     }
 }
@@ -530,6 +535,7 @@ fn start_workers(
 ) -> Result<(Arc<Engine>, Pool), ServeError> {
     let mut engine = Engine::new();
     engine.set_wall_budget(options.wall_budget);
+    engine.set_carry_solves(!options.fresh_solves);
     let engine = Arc::new(engine);
     let worker_wake = Arc::new(worker_wake);
     let ring = Arc::new(move || {

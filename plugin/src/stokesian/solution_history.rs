@@ -57,6 +57,11 @@ impl SolutionHistory {
         }
     }
 
+    /// Whether nothing is recorded.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.solved.is_empty()
+    }
+
     /// Records the solution at `centres`; a solution of another length (other spheres or
     /// bodies) or at other sphere counts starts the history afresh.
     pub(crate) fn push(&mut self, centres: &[Vector3<f64>], solution: &[f64]) {

@@ -25,6 +25,15 @@
 //! error of the body velocities at the start of the step against those at Ewald 1e-10, and
 //! the wall time and GMRES iterations of one RK4 step (in this process); a Markdown table,
 //! the rows as CSV and, with `DIR`, `DIR/periodic_tolerance.{csv,png}`.
+//!
+//! A host that sends one Advance per step, through the service's engine in this process
+//! (`easd::service::Engine::handle`, no transport):
+//! `cargo run --release -p easd --example bench_periodic_steps -- --requests [N [REQUESTS]]`
+//! (defaults 10 000 and 3): the same cell (`sd-ft`, the engine's Ewald tolerance), each
+//! request one RK4 step of `dt` from the state the last answer gave (with the velocities of
+//! the state reached, as every answer), timed per request, once with the engine carrying a
+//! scene's solutions from one request to the next (the default) and once with
+//! `set_carry_solves(false)` (every request from zero).
 
 mod common;
 
@@ -37,7 +46,9 @@ use easd::generate::{dlca, DlcaOptions};
 use easd::periodic::PeriodicCell;
 use easd::random::Rng;
 use easd::render::chart::{Axis, Chart, Corner, Mark, Series, PALETTE};
+use easd::service::Engine;
 use easd::stokesian::{Boundary, Model, SdOptions, DEFAULT_EWALD_TOLERANCE};
+use easd_protocol::{EntryKind, ModelCode, RequestHeader, RequestKind, Status, WireEntry};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -159,6 +170,90 @@ fn child(n: usize, model: Model, ewald_tolerance: f64) {
     );
 }
 
+/// Sphere radius (m), viscosity (Pa s) and force per sphere (N) of the requests mode:
+/// `u0 = F / (6 pi eta a)`, the engine's time unit `a / u0`.
+const RADIUS: f64 = 1e-6;
+const VISCOSITY: f64 = 1e-3;
+const FORCE: f64 = 1e-12;
+
+/// The cell of `n` spheres as an Advance request of one RK4 step of [`DT`] (SI units).
+fn advance_request(n: usize) -> (RequestHeader, Vec<WireEntry>) {
+    let (scene, sd) = scene(n, Model::SdFt, DEFAULT_EWALD_TOLERANCE);
+    let Boundary::Periodic { cell, .. } = sd.boundary else {
+        unreachable!("the benchmark is periodic")
+    };
+    let time_unit = RADIUS / (FORCE / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS));
+    let mut header = RequestHeader::new(RequestKind::Advance, RADIUS, VISCOSITY);
+    header.model = ModelCode::SdFt as u32;
+    header.boundary = 1;
+    header.box_length = cell.sides()[0] * RADIUS;
+    header.dt = DT * time_unit;
+    header.duration = header.dt;
+    let mut spheres = Vec::new();
+    let mut bodies = Vec::new();
+    for body in &scene.bodies {
+        let id = body.label as u64;
+        for (offset, &sphere) in body.offsets.iter().zip(&body.sphere_ids) {
+            let x = body.centre + body.orientation * offset;
+            spheres.push(WireEntry {
+                kind: EntryKind::Sphere as u32,
+                id: sphere as u64,
+                body: id,
+                position: (x * RADIUS).into(),
+                force: [0.0, -FORCE, 0.0],
+                ..WireEntry::default()
+            });
+        }
+        let q = body.orientation;
+        bodies.push(WireEntry {
+            kind: EntryKind::Body as u32,
+            id,
+            position: (body.centre * RADIUS).into(),
+            orientation: [q.w, q.i, q.j, q.k],
+            ..WireEntry::default()
+        });
+    }
+    spheres.extend(bodies);
+    (header, spheres)
+}
+
+/// `requests` Advance requests of one step each, every one from the state the last
+/// answer gave (its forces set again: answers carry none), on one engine; the wall time
+/// (s) and the GMRES iterations (the reply's message) of each.
+fn host_loop(n: usize, requests: usize, carry: bool) -> Vec<(f64, usize)> {
+    let (header, mut entries) = advance_request(n);
+    let mut engine = Engine::new();
+    engine.set_carry_solves(carry);
+    let mut out = Vec::new();
+    (0..requests)
+        .map(|_| {
+            let start = Instant::now();
+            let reply = engine.handle(&header, &entries, &mut out);
+            let seconds = start.elapsed().as_secs_f64();
+            assert_eq!(
+                reply.header.status,
+                Status::Ok as u32,
+                "{}",
+                reply.header.message_text()
+            );
+            entries.clone_from(&out);
+            for e in entries
+                .iter_mut()
+                .filter(|e| e.kind == EntryKind::Sphere as u32)
+            {
+                e.force = [0.0, -FORCE, 0.0];
+            }
+            let message = reply.header.message_text();
+            let iterations = message
+                .split("matrix-free periodic solves: ")
+                .nth(1)
+                .and_then(|rest| rest.split(' ').next()?.parse().ok())
+                .expect("the reply names its GMRES iterations");
+            (seconds, iterations)
+        })
+        .collect()
+}
+
 /// Entry tolerance of the reference velocities of the accuracy mode.
 const REFERENCE_TOLERANCE: f64 = 1e-10;
 
@@ -259,6 +354,21 @@ fn main() {
             .map(|t| t.parse().expect("tolerance"))
             .collect();
         return accuracy_study(&ns, Model::SdFt, &tolerances, args.get(3));
+    }
+    if args.first().map(String::as_str) == Some("--requests") {
+        let n = args.get(1).map_or(10_000, |n| n.parse().expect("n"));
+        let requests = args.get(2).map_or(3, |r| r.parse().expect("requests"));
+        for carry in [true, false, true, false] {
+            let shown: Vec<String> = host_loop(n, requests, carry)
+                .iter()
+                .map(|(seconds, iterations)| format!("{seconds:.2} s ({iterations})"))
+                .collect();
+            println!(
+                "{n} spheres, one Advance per step, solutions carried: {carry}; per request (GMRES iterations): {}",
+                shown.join(", ")
+            );
+        }
+        return;
     }
     if args.first().map(String::as_str) == Some("--child") {
         let n = args[1].parse().expect("n");

@@ -63,8 +63,8 @@ pub struct ServeArgs {
     pub workers: Option<usize>,
     /// Start every matrix-free periodic solve from zero: answers then never depend on
     /// earlier requests, which otherwise start a scene's solves from its previous
-    /// request's solutions (same answer within the GMRES tolerance, a fraction of the
-    /// cost of a solve from zero).
+    /// request's solutions (velocities within the GMRES tolerance, for a fraction of the
+    /// cost of a solve from zero; an Advance's contacts can follow that difference).
     #[arg(long)]
     pub fresh_solves: bool,
 }

@@ -145,11 +145,12 @@ impl WarmStart {
 /// configurations solved, `stokesian/solution_history.rs`), carried from one call to the
 /// next of the same scene: [`super::advance_observed_with`] and [`body_velocities_with`]
 /// start their periodic matrix-free solves ([`ITERATIVE_FROM_SPHERES`] spheres or more, F/T
-/// model) from them extrapolated to the new configuration, and leave theirs. The stop test is the same
-/// whatever the start (`|b - A x| <= tol |b|`), so an answer differs from a fresh memory's
-/// only within the GMRES tolerance, and a start worse than zero is dropped (GMRES). Dense
-/// solves neither read nor write it: every free-space answer is the same bits with any
-/// memory.
+/// model) from them extrapolated to the new configuration, and leave theirs. The stop test
+/// is the same whatever the start (`|b - A x| <= tol |b|`), so a velocity evaluation differs
+/// from a fresh memory's only within the GMRES tolerance (an advance's located contacts,
+/// and merges drawn from their times, can follow that difference), and a start worse than
+/// zero is dropped (GMRES). Dense solves neither read nor write it: every free-space answer
+/// is the same bits with any memory.
 #[derive(Default)]
 pub struct SolveMemory {
     solved: SolutionHistory,
@@ -700,8 +701,9 @@ mod tests {
         // fraction 0.02, rpy-ft at Ewald 1e-6 (GMRES to 1e-6), settling under one force.
         // The second call with the first one's memory takes fewer GMRES iterations than with
         // a fresh memory and reaches the same state, and the velocities of that state from
-        // the memory are a fresh solve's, within what the tolerance leaves (1e-6 of the
-        // residual, times the conditioning of a dilute suspension, below 10).
+        // the memory (its last solve was there: at most one iteration) are a fresh solve's,
+        // within what the tolerance leaves (1e-6 of the residual, times the conditioning of
+        // a dilute suspension, below 10).
         let n = ITERATIVE_FROM_SPHERES;
         let side = (n as f64 * 4.0 * std::f64::consts::PI / 3.0 / 0.02).cbrt();
         let cell = crate::periodic::PeriodicCell::cubic(side).unwrap();
@@ -744,8 +746,21 @@ mod tests {
             assert!((w - c).norm() < bound * options.dt, "{w} {c}");
         }
         let coupling = BodyCoupling::Dense;
+        let before = memory.iterations();
         let remembered = body_velocities_with(&mut warm_scene, &sd, coupling, &mut memory);
-        let fresh = body_velocities(&mut warm_scene, &sd, coupling).unwrap();
+        let mut fresh_memory = SolveMemory::default();
+        let fresh = body_velocities_with(&mut warm_scene, &sd, coupling, &mut fresh_memory);
+        let fresh = fresh.unwrap();
+        let (carried, from_zero) = (memory.iterations() - before, fresh_memory.iterations());
+        assert!(
+            carried <= 1 && from_zero > 1,
+            "{carried} against {from_zero}"
+        );
+        let plain = body_velocities(&mut warm_scene, &sd, coupling).unwrap();
+        assert_eq!(
+            plain, fresh,
+            "body_velocities is body_velocities_with a fresh memory"
+        );
         for (r, f) in remembered.unwrap().iter().zip(&fresh) {
             assert!(
                 (r.v - f.v).norm() < bound && (r.w - f.w).norm() < bound,

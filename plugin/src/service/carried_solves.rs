@@ -3,13 +3,18 @@
 //! one Mobility) at a time gets the later steps' cost, not a solve from zero per request.
 //!
 //! A request takes the memory only if its key matches the one the memory was left with:
-//! the same request kind, model, cell and sphere ids in the same order (the host's next
-//! request after an answer; bodies that merged change the unknowns, which the memory
-//! checks itself). Anything else starts from zero, as before. Every solve stops on the same
-//! residual test whatever it starts from, so an answer differs from a fresh service's only
-//! within the GMRES tolerance (the Ewald entry tolerance); dense solves never read it, and
-//! with [`CarriedSolves::new`]`(false)` (`easd serve --fresh-solves`) every answer is the
-//! same bits whatever came before.
+//! the same request kind (Mobility and Advance order the unknowns differently: host order,
+//! body order), model, cell, sphere ids in the same order and the same sphere-to-body
+//! assignment (the host's next request after an answer without merges). Anything else
+//! starts from zero, as before; the key names no host, so two hosts sending the same ids,
+//! bodies and cell share the slot (each then starts from the other's solutions, no worse
+//! than zero: GMRES drops a start whose residual exceeds `|b|`). Every solve stops on the
+//! same residual test whatever it starts from, so a Mobility answer, and every velocity
+//! evaluation of an Advance, differs from a fresh service's only within the GMRES tolerance
+//! (the Ewald entry tolerance); an Advance's discrete choices can follow that difference (a
+//! contact located `1e-8` later, a merge drawn from its time). Dense solves never read the
+//! memory, and with [`CarriedSolves::new`]`(false)` (`easd serve --fresh-solves`) every
+//! answer is the same bits whatever came before.
 
 use crate::dynamics::SolveMemory;
 use crate::stokesian::Model;
@@ -24,6 +29,7 @@ pub(super) struct SceneKey {
     /// The cell side's bits (0 in free space).
     box_length: u64,
     sphere_ids: Vec<u64>,
+    sphere_body: Vec<usize>,
 }
 
 impl SceneKey {
@@ -34,12 +40,14 @@ impl SceneKey {
             model,
             box_length: scene.box_length.to_bits(),
             sphere_ids: scene.sphere_ids.clone(),
+            sphere_body: scene.sphere_body.clone(),
         }
     }
 }
 
-/// The latest scene's memory, if any, behind a lock held only to take or leave it (a
-/// host's own requests run one at a time; another host's scene just finds no match).
+/// The latest matrix-free scene's memory, if any, behind a lock held only to take or leave
+/// it (a host's own requests run one at a time; another scene finds no match and, once
+/// solved matrix-free, takes the slot).
 pub(super) struct CarriedSolves {
     enabled: bool,
     latest: Mutex<Option<(SceneKey, SolveMemory)>>,

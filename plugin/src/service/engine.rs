@@ -80,8 +80,9 @@ pub use crate::stokesian::ITERATIVE_FROM_SPHERES;
 /// every worker of a service at once (`&self`; both are behind locks held only to look up
 /// or insert). An answer never depends on what the body cache holds (a cached body is
 /// built from its key's offsets, so a hit and a miss give the same bits); a matrix-free
-/// periodic answer depends on the carried solutions only within the GMRES tolerance,
-/// and not at all after [`Engine::set_carry_solves`]`(false)`.
+/// periodic solve depends on the carried solutions only within the GMRES tolerance (an
+/// Advance's contacts and merge draws can follow that difference), and nothing does after
+/// [`Engine::set_carry_solves`]`(false)`.
 pub struct Engine {
     cache: Mutex<BodyCache>,
     solves: CarriedSolves,
@@ -302,8 +303,9 @@ impl Engine {
             RequestKind::Mobility => {
                 let key = SceneKey::of(&scene, model);
                 let mut memory = self.solves.take(&key);
-                let solution = self.mobility(&scene, &config, &options, header, &mut memory)?;
+                let solved = self.mobility(&scene, &config, &options, header, &mut memory);
                 self.solves.keep(key, memory);
+                let solution = solved?;
                 write_entries(&scene, &config, entries, &solution, out);
             }
             RequestKind::Resistance => {

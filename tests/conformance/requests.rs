@@ -420,6 +420,95 @@ fn gmres_iterations(reply: &easd::service::Reply) -> usize {
     count.unwrap_or_else(|| panic!("no GMRES iterations in {message:?}"))
 }
 
+/// The GMRES iterations an answered Advance in a matrix-free cell reports.
+fn advance_iterations(reply: &easd::service::Reply) -> usize {
+    let message = reply.header.message_text();
+    let count = message
+        .split("matrix-free periodic solves: ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next()?.parse().ok());
+    count.unwrap_or_else(|| panic!("no GMRES iterations in {message:?}"))
+}
+
+#[test]
+fn a_large_cell_stepped_one_advance_at_a_time_starts_from_its_last_solutions() {
+    // 1 000 single spheres (ITERATIVE_FROM_SPHERES: every evaluation is the matrix-free
+    // solve) at volume fraction 0.02, rpy-ft, settling under one force. Two Advance
+    // requests of one RK4 step, the second from the first's answer: on the default engine
+    // the second starts from the first's solutions and takes fewer GMRES iterations than
+    // the first and than on an engine that carries none, and both reach the same positions
+    // to 1e-6 of the step's displacement (velocities within the GMRES tolerance, 1e-8).
+    let n = easd::service::ITERATIVE_FROM_SPHERES;
+    let side = (n as f64 * 4.0 * std::f64::consts::PI / 3.0 / 0.02).cbrt();
+    let cell = easd::periodic::PeriodicCell::cubic(side).unwrap();
+    let centres = easd::periodic::random_suspension(n, &cell, 0.5, 11).unwrap();
+    let f = 1e-12;
+    let mut entries: Vec<WireEntry> = centres
+        .iter()
+        .enumerate()
+        .map(|(k, x)| sphere(k as u64, k as u64, (*x).into(), [0.0, -f, 0.0]))
+        .collect();
+    entries.extend((0..n as u64).map(body));
+    let stokes = f / (6.0 * std::f64::consts::PI * VISCOSITY * RADIUS);
+    let mut request = header(RequestKind::Advance);
+    request.model = easd_protocol::ModelCode::RpyFt as u32;
+    request.boundary = 1;
+    request.box_length = side * RADIUS;
+    request.dt = 0.5 * RADIUS / stokes;
+    request.duration = request.dt;
+    let two_steps = |engine: &easd::service::Engine| {
+        let (mut first, mut second) = (Vec::new(), Vec::new());
+        let reply = engine.handle(&request, &entries, &mut first);
+        assert_eq!(
+            reply.header.status,
+            Status::Ok as u32,
+            "{}",
+            reply.header.message_text()
+        );
+        let next: Vec<WireEntry> = first
+            .iter()
+            .map(|e| match e.kind == EntryKind::Sphere as u32 {
+                true => WireEntry {
+                    force: [0.0, -f, 0.0],
+                    ..*e
+                },
+                false => *e,
+            })
+            .collect();
+        let again = engine.handle(&request, &next, &mut second);
+        assert_eq!(
+            again.header.status,
+            Status::Ok as u32,
+            "{}",
+            again.header.message_text()
+        );
+        (
+            advance_iterations(&reply),
+            advance_iterations(&again),
+            second,
+        )
+    };
+    let (first, carried, answer) = two_steps(&easd::service::Engine::new());
+    let mut fresh = easd::service::Engine::new();
+    fresh.set_carry_solves(false);
+    let (first_fresh, from_zero, fresh_answer) = two_steps(&fresh);
+    assert_eq!(first, first_fresh);
+    assert!(
+        carried < from_zero && carried < first,
+        "{first}, {carried} against {from_zero}"
+    );
+    let step = stokes * request.dt;
+    for (c, z) in answer.iter().zip(&fresh_answer) {
+        for k in 0..3 {
+            assert!(
+                (c.position[k] - z.position[k]).abs() < 1e-6 * step,
+                "entry {}",
+                c.id
+            );
+        }
+    }
+}
+
 #[test]
 fn a_scenes_next_matrix_free_request_starts_from_its_last_solution() {
     // The engine keeps a scene's latest matrix-free solutions for its next request

@@ -409,24 +409,14 @@ fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
     }
 }
 
-/// The GMRES iterations a matrix-free Mobility reply reports.
+/// The GMRES iterations a matrix-free reply's message names (`... N GMRES iterations`: the
+/// Mobility solve's, or the whole Advance's).
 fn gmres_iterations(reply: &easd::service::Reply) -> usize {
     let message = reply.header.message_text();
     let count = message
-        .split("matrix-free periodic solve: ")
-        .nth(1)
-        .and_then(|rest| rest.split(' ').next())
-        .and_then(|n| n.parse().ok());
-    count.unwrap_or_else(|| panic!("no GMRES iterations in {message:?}"))
-}
-
-/// The GMRES iterations an answered Advance in a matrix-free cell reports.
-fn advance_iterations(reply: &easd::service::Reply) -> usize {
-    let message = reply.header.message_text();
-    let count = message
-        .split("matrix-free periodic solves: ")
-        .nth(1)
-        .and_then(|rest| rest.split(' ').next()?.parse().ok());
+        .split(" GMRES iterations")
+        .next()
+        .and_then(|before| before.rsplit(' ').next()?.parse().ok());
     count.unwrap_or_else(|| panic!("no GMRES iterations in {message:?}"))
 }
 
@@ -482,11 +472,7 @@ fn a_large_cell_stepped_one_advance_at_a_time_starts_from_its_last_solutions() {
             "{}",
             again.header.message_text()
         );
-        (
-            advance_iterations(&reply),
-            advance_iterations(&again),
-            second,
-        )
+        (gmres_iterations(&reply), gmres_iterations(&again), second)
     };
     let (first, carried, answer) = two_steps(&easd::service::Engine::new());
     let mut fresh = easd::service::Engine::new();

@@ -62,9 +62,18 @@ impl CarriedSolves {
         }
     }
 
+    /// `solve(memory)` with the memory left for `key`, or an empty one, then leaves the
+    /// memory it returns for `key`'s next request (whether the solve succeeded or not).
+    pub(super) fn around<T>(&self, key: SceneKey, solve: impl FnOnce(&mut SolveMemory) -> T) -> T {
+        let mut memory = self.take(&key);
+        let answer = solve(&mut memory);
+        self.keep(key, memory);
+        answer
+    }
+
     /// The memory left for `key` (taken out: a second request of the same scene at once
     /// starts from zero), or an empty one.
-    pub(super) fn take(&self, key: &SceneKey) -> SolveMemory {
+    fn take(&self, key: &SceneKey) -> SolveMemory {
         if !self.enabled {
             return SolveMemory::default();
         }
@@ -79,7 +88,7 @@ impl CarriedSolves {
     }
 
     /// Leaves `memory` for the next request of `key` (an empty one leaves what is there).
-    pub(super) fn keep(&self, key: SceneKey, memory: SolveMemory) {
+    fn keep(&self, key: SceneKey, memory: SolveMemory) {
         if self.enabled && !memory.is_empty() {
             *self.latest.lock().unwrap_or_else(PoisonError::into_inner) = Some((key, memory));
         }

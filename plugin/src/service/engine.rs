@@ -189,8 +189,9 @@ impl Engine {
     }
 
     /// Whether matrix-free solves start from the previous request's solutions of the same
-    /// scene (default true; `service/carried_solves.rs`, docs/protocol.md). False makes every answer the same
-    /// bits whatever the requests before it (`easd serve --fresh-solves`).
+    /// scene (default true; `service/carried_solves.rs`, docs/protocol.md). False makes
+    /// every answer the same bits whatever the requests before it (`easd serve
+    /// --fresh-solves`).
     pub fn set_carry_solves(&mut self, carry: bool) {
         self.solves = CarriedSolves::new(carry);
     }
@@ -301,11 +302,9 @@ impl Engine {
                 write_entries(&scene, &config, entries, &none, out);
             }
             RequestKind::Mobility => {
-                let key = SceneKey::of(&scene, model);
-                let mut memory = self.solves.take(&key);
-                let solved = self.mobility(&scene, &config, &options, header, &mut memory);
-                self.solves.keep(key, memory);
-                let solution = solved?;
+                let solution = self.solves.around(SceneKey::of(&scene, model), |memory| {
+                    self.mobility(&scene, &config, &options, header, memory)
+                })?;
                 write_entries(&scene, &config, entries, &solution, out);
             }
             RequestKind::Resistance => {
@@ -322,22 +321,11 @@ impl Engine {
             RequestKind::Characterise => {
                 characterise(&scene, &config, model, entries, out, header)?
             }
-            RequestKind::Advance => {
-                let key = SceneKey::of(&scene, model);
-                let mut memory = self.solves.take(&key);
-                let answered = answer_advance(
-                    &scene,
-                    &config,
-                    &options,
-                    entries,
-                    out,
-                    header,
-                    watch,
-                    &mut memory,
-                );
-                self.solves.keep(key, memory);
-                answered?
-            }
+            RequestKind::Advance => self.solves.around(SceneKey::of(&scene, model), |memory| {
+                answer_advance(
+                    &scene, &config, &options, entries, out, header, watch, memory,
+                )
+            })?,
             RequestKind::Hello | RequestKind::Shutdown => unreachable!("answered above"),
         }
         Ok(false)

@@ -553,6 +553,48 @@ fn a_scenes_next_matrix_free_request_starts_from_its_last_solution() {
 }
 
 #[test]
+fn each_host_starts_from_its_own_last_solutions() {
+    // Hosts sending the same scene (ids, bodies, cell) keep one slot each
+    // (service/carried_solves.rs): a second host's first request solves from zero, exactly
+    // as on a fresh engine, although the first host's solutions of that scene are kept,
+    // and each host's repeat then needs no iteration and gives its own first answer's bits.
+    // One host more than MAX_CLIENTS drops the least recently used host's slot, whose
+    // repeat solves from zero again.
+    use easd::service::{Engine, HostId};
+    let (request, entries) = doublet_cell(0.0);
+    let engine = Engine::with_iterative_from(1);
+    let run = |host: u128| {
+        let mut out = Vec::new();
+        let reply = engine.handle_watched(HostId(host), &request, &entries, &mut out, &|| None);
+        assert_eq!(
+            reply.header.status,
+            Status::Ok as u32,
+            "{}",
+            reply.header.message_text()
+        );
+        (gmres_iterations(&reply), out)
+    };
+    let (cold, answer) = run(1);
+    assert!(cold > 3, "{cold} iterations from zero");
+    // A host's request must take `iterations` and answer host 1's first answer's bits.
+    let expect = |host: u128, iterations: usize| {
+        let (n, out) = run(host);
+        assert_eq!(n, iterations, "host {host}");
+        assert!(out == answer, "host {host}: another answer");
+    };
+    expect(2, cold);
+    expect(1, 0);
+    expect(2, 0);
+    let hosts = easd_protocol::limits::MAX_CLIENTS as u128;
+    for host in 3..=hosts + 1 {
+        assert_eq!(run(host).0, cold, "host {host}");
+    }
+    // Hosts 1 and 2 were used last before the others; host 1's slot was the first dropped.
+    expect(1, cold);
+    expect(hosts + 1, 0);
+}
+
+#[test]
 fn auto_reports_its_choice_and_estimate_and_named_multipoles_are_honoured() {
     // `auto` on a rigid doublet: the multipole ladder agrees at once (two spheres are exact
     // at every order), so mp-l2 with an estimate at the intra-body gap's rounding (< 1e-5),

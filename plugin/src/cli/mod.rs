@@ -62,8 +62,8 @@ pub struct ServeArgs {
     #[arg(long)]
     pub workers: Option<usize>,
     /// Start every matrix-free periodic solve from zero: answers then never depend on
-    /// earlier requests, which otherwise start a scene's solves from its previous
-    /// request's solutions (velocities within the GMRES tolerance, for a fraction of the
+    /// earlier requests, which otherwise start a scene's solves from the same host's
+    /// previous request's solutions (velocities within the GMRES tolerance, for a fraction of the
     /// cost of a solve from zero; an Advance's contacts can follow that difference).
     #[arg(long)]
     pub fresh_solves: bool,

@@ -10,7 +10,7 @@
 
 use super::advance::answer_advance;
 use super::body_cache::BodyCache;
-use super::carried_solves::{CarriedSolves, SceneKey};
+use super::carried_solves::{CarriedSolves, HostId, SceneKey};
 use super::scene_loads::{
     external_loads, iterative_error, map_geometry_error, model_for, per_body, sd_error,
 };
@@ -75,8 +75,8 @@ impl Reply {
 pub use crate::stokesian::ITERATIVE_FROM_SPHERES;
 
 /// The engine behind a service: stateless apart from its cache of single-body
-/// resistances, keyed by body-frame geometry (never by host labels), and the latest
-/// matrix-free solutions of the last scene (`service/carried_solves.rs`). One engine serves
+/// resistances, keyed by body-frame geometry (never by host labels), and each host's latest
+/// matrix-free solutions of its last scene (`service/carried_solves.rs`). One engine serves
 /// every worker of a service at once (`&self`; both are behind locks held only to look up
 /// or insert). An answer never depends on what the body cache holds (a cached body is
 /// built from its key's offsets, so a hit and a miss give the same bits); a matrix-free
@@ -204,14 +204,16 @@ impl Engine {
         entries: &[WireEntry],
         out: &mut Vec<WireEntry>,
     ) -> Reply {
-        self.handle_watched(request, entries, out, &|| None)
+        self.handle_watched(HostId::IN_PROCESS, request, entries, out, &|| None)
     }
 
-    /// [`Engine::handle`] that asks `interrupted` between the steps of an advance: an
-    /// [`Interruption`] ends the advance there, answered with status Warning and the
-    /// state reached (without velocities when the host left).
+    /// [`Engine::handle`] of a request from `host` (its carried solves are its own) that
+    /// asks `interrupted` between the steps of an advance: an [`Interruption`] ends the
+    /// advance there, answered with status Warning and the state reached (without
+    /// velocities when the host left).
     pub fn handle_watched(
         &self,
+        host: HostId,
         request: &RequestHeader,
         entries: &[WireEntry],
         out: &mut Vec<WireEntry>,
@@ -231,7 +233,7 @@ impl Engine {
             ..ResponseHeader::default()
         };
         let outcome = catch_unwind(AssertUnwindSafe(|| {
-            self.dispatch(request, entries, out, &mut header, &watch)
+            self.dispatch(host, request, entries, out, &mut header, &watch)
         }));
         let internal = || {
             ProtocolError::new(
@@ -253,6 +255,7 @@ impl Engine {
 
     fn dispatch(
         &self,
+        host: HostId,
         request: &RequestHeader,
         entries: &[WireEntry],
         out: &mut Vec<WireEntry>,
@@ -302,9 +305,11 @@ impl Engine {
                 write_entries(&scene, &config, entries, &none, out);
             }
             RequestKind::Mobility => {
-                let solution = self.solves.around(SceneKey::of(&scene, model), |memory| {
-                    self.mobility(&scene, &config, &options, header, memory)
-                })?;
+                let solution = self
+                    .solves
+                    .around(SceneKey::of(host, &scene, model), |memory| {
+                        self.mobility(&scene, &config, &options, header, memory)
+                    })?;
                 write_entries(&scene, &config, entries, &solution, out);
             }
             RequestKind::Resistance => {
@@ -321,11 +326,14 @@ impl Engine {
             RequestKind::Characterise => {
                 characterise(&scene, &config, model, entries, out, header)?
             }
-            RequestKind::Advance => self.solves.around(SceneKey::of(&scene, model), |memory| {
-                answer_advance(
-                    &scene, &config, &options, entries, out, header, watch, memory,
-                )
-            })?,
+            RequestKind::Advance => {
+                self.solves
+                    .around(SceneKey::of(host, &scene, model), |memory| {
+                        answer_advance(
+                            &scene, &config, &options, entries, out, header, watch, memory,
+                        )
+                    })?
+            }
             RequestKind::Hello | RequestKind::Shutdown => unreachable!("answered above"),
         }
         Ok(false)

@@ -9,6 +9,7 @@ mod pool;
 mod scene_loads;
 mod serve;
 
+pub use carried_solves::HostId;
 pub use engine::{Engine, Interruption, Reply, ITERATIVE_FROM_SPHERES};
 pub use serve::{
     default_workers, serve, serve_with, ServeError, ServeOptions, ServeSummary, DEFAULT_WORKERS,

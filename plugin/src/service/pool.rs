@@ -13,9 +13,11 @@
 //! flag (SIGINT, SIGTERM or Shutdown) is set, answered with the state reached.
 //!
 //! Workers share nothing that changes an answer: the engine is stateless apart from its
-//! body cache, whose answers do not depend on its content, so a request's answer is the
-//! same whatever else runs.
+//! body cache, whose answers do not depend on its content, and the carried solves, each
+//! host's own ([`HostId`]: a job carries its host's), so a request's answer is the same
+//! whatever another host's requests run beside it.
 
+use super::carried_solves::HostId;
 use super::engine::{Engine, Interruption, Reply};
 use crate::workers::Workers;
 use easd_protocol::{RequestHeader, WireEntry};
@@ -29,6 +31,8 @@ use std::time::Instant;
 pub(super) struct Job {
     /// The serving thread's number for the request.
     pub ticket: u64,
+    /// The host that sent it.
+    pub host: HostId,
     /// The request header.
     pub header: RequestHeader,
     /// The request entries (copied out of the host's shared memory).
@@ -186,6 +190,7 @@ fn work(
         };
         let Job {
             ticket,
+            host,
             header,
             entries,
             mut out,
@@ -202,7 +207,7 @@ fn work(
             }
         };
         let reply =
-            workers.run(|| engine.handle_watched(&header, &entries, &mut out, &interrupted));
+            workers.run(|| engine.handle_watched(host, &header, &entries, &mut out, &interrupted));
         if done
             .send(Done {
                 ticket,
@@ -262,6 +267,7 @@ mod tests {
     fn job(ticket: u64, (header, entries): (RequestHeader, Vec<WireEntry>)) -> Job {
         Job {
             ticket,
+            host: HostId(u128::from(ticket)),
             header,
             entries,
             out: Vec::new(),

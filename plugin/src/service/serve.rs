@@ -19,6 +19,7 @@
 //! its next step, answer them with the state reached, drop the queued ones and end the
 //! service; every port is dropped cleanly on the way out.
 
+use super::carried_solves::HostId;
 use super::engine::{Engine, Reply};
 use super::pool::{Done, Job, Pool};
 use easd_protocol::limits::{DEFAULT_WALL_BUDGET_S, MAX_CLIENTS};
@@ -290,6 +291,7 @@ impl Serving<'_> {
             self.busy.insert(held.client);
             self.pool.submit(Job {
                 ticket,
+                host: HostId(held.client.value()),
                 header: held.header,
                 entries,
                 out,

@@ -128,6 +128,15 @@ impl RealPairFt {
         }
     }
 
+    /// `[e_x, e_y, e_z, uf_i, uf_ee, rot, ot_i, ot_ee]`: the direction and the five
+    /// coefficients; with `e` reversed they are those of `M_ji = M_ij^T`.
+    pub fn coefficients(&self) -> [f64; 8] {
+        let [x, y, z] = self.e;
+        [
+            x, y, z, self.uf_i, self.uf_ee, self.rot, self.ot_i, self.ot_ee,
+        ]
+    }
+
     /// `out += M_ij` as a `6 x 6` block.
     pub fn add_to(&self, out: &mut BlockFt) {
         let e = Vector3::from(self.e);
@@ -141,29 +150,6 @@ impl RealPairFt {
                 out[(p, 3 + q)] += cross[(p, q)];
                 out[(3 + p, q)] += cross[(p, q)];
             }
-        }
-    }
-
-    /// `acc += M_ij x` (or `M_ij^T x` when `transposed`) for `x = [F, T]`, `acc = [U, Omega]`:
-    /// `U = uf_i F + uf_ee e (e.F) + s rot e x T`, `Omega = s rot e x F + ot_i T + ot_ee e (e.T)`
-    /// with `s = -1` for the transpose.
-    pub fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; 6]) {
-        let e = self.e;
-        let rot = if transposed { -self.rot } else { self.rot };
-        let (f, t) = (&x[..3], &x[3..6]);
-        let e_f = e[0] * f[0] + e[1] * f[1] + e[2] * f[2];
-        let e_t = e[0] * t[0] + e[1] * t[1] + e[2] * t[2];
-        let cross = |v: &[f64]| {
-            [
-                e[1] * v[2] - e[2] * v[1],
-                e[2] * v[0] - e[0] * v[2],
-                e[0] * v[1] - e[1] * v[0],
-            ]
-        };
-        let (e_x_f, e_x_t) = (cross(f), cross(t));
-        for k in 0..3 {
-            acc[k] += self.uf_i * f[k] + self.uf_ee * e_f * e[k] + rot * e_x_t[k];
-            acc[3 + k] += rot * e_x_f[k] + self.ot_i * t[k] + self.ot_ee * e_t * e[k];
         }
     }
 }

@@ -1,13 +1,15 @@
 //! The real-space part of the periodic mobility as a sparse block operator: for every
 //! sphere the blocks of the neighbours within `r_c`, found by a cell list (`O(N)` for
 //! bounded density), plus its own block (isolated sphere, its images, minus the wave
-//! part's self-interaction). A pair's block is stored once, for `i < j`, and read
-//! transposed by the row of `j`; rows are independent, so the product runs in parallel
-//! over spheres. Where `r_c <= L/2` along every axis only one image of a pair is that
-//! close, and its block is kept as a direction and five coefficients
-//! ([`RealPairFt`]: a quarter of the `6 x 6` block's bytes, which the product, bound by
-//! memory traffic, reads once per iteration); in smaller cells the images' blocks are
-//! summed into a `6 x 6` block.
+//! part's self-interaction). The grand mobility is symmetric, `M_ji = M_ij^T`, so each
+//! pair's block is stored once, in the row of its first sphere `i < j`, and read both ways.
+//! Where `r_c <= L/2` along every axis only one image of a pair is that close, and its
+//! block is kept as a direction and five coefficients ([`RealPairFt`]: a quarter of the
+//! `6 x 6` block's bytes) in groups of [`LANES`] pairs of a row ([`PairRows`]), so that the
+//! product reads them in order and computes a group in SIMD registers; the row's
+//! transposed blocks are added to each range of rows' own copy of the result, and the
+//! copies summed in a fixed order. In smaller cells the images' blocks are summed into a
+//! `6 x 6` block, read transposed by the row of `j`.
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -18,13 +20,9 @@ use crate::mobility::{self_mobility_ft, BlockFt};
 use crate::tensor::FT_DOF;
 use crate::workers::scatter_in_order;
 
-/// Neighbour blocks, one per pair: the grand mobility is symmetric, `M_ji = M_ij^T`.
+/// Neighbour blocks, one per pair, and every sphere's own block.
 pub struct RealSpace {
-    /// `M_ij` of every neighbour pair `i < j`.
     pairs: PairBlocks,
-    /// `rows[i]` = `(j, pair)` over neighbours `j != i`: `M_ij` is block `pair` for
-    /// `j > i` and its transpose for `j < i`.
-    rows: Vec<Vec<(usize, usize)>>,
     /// Own block of every sphere (the same for all).
     own: BlockFt,
 }
@@ -32,29 +30,164 @@ pub struct RealSpace {
 /// The stored blocks of the neighbour pairs.
 enum PairBlocks {
     /// One image per pair (`r_c <= L/2` along every axis).
-    OneImage(Vec<RealPairFt>),
+    OneImage(PairRows),
     /// Every image closer than `r_c` summed.
-    Summed(Vec<BlockFt>),
+    Summed {
+        /// `M_ij` of every neighbour pair `i < j`.
+        blocks: Vec<BlockFt>,
+        /// `rows[i]` = `(j, pair)` over neighbours `j != i`: `M_ij` is block `pair` for
+        /// `j > i` and its transpose for `j < i`.
+        rows: Vec<Vec<(usize, usize)>>,
+    },
 }
 
-/// A stored pair block: `acc += M_ij x`, or `M_ij^T x` when `transposed`.
-trait PairBlock: Sync {
-    fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; FT_DOF]);
+/// Pairs a row's product computes at once (four `f64` lanes of an AVX2 register).
+pub const LANES: usize = 4;
+
+/// Rows of spheres one task of the [`PairBlocks::Summed`] product takes.
+const ROWS_PER_TASK: usize = 64;
+
+/// Ranges of rows of the [`PairRows`] product, each with its own copy of the result: a
+/// fixed number, so that the sums (and their bits) do not depend on the threads.
+const PRODUCT_RANGES: usize = 8;
+
+/// The one-image blocks `M_ij` of every pair `i < j`, row `i` in groups
+/// `starts[i]..starts[i + 1]` of [`LANES`] later neighbours `j`, the last group of a row
+/// padded with zero blocks.
+struct PairRows {
+    starts: Vec<usize>,
+    groups: Vec<Group>,
+    pairs: usize,
 }
 
-impl PairBlock for RealPairFt {
-    fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; FT_DOF]) {
-        RealPairFt::add_product(self, x, transposed, acc);
-    }
+/// [`LANES`] pairs of a row: the later neighbours and [`RealPairFt::coefficients`] lane by
+/// lane.
+struct Group {
+    neighbours: [usize; LANES],
+    coefficients: [[f64; LANES]; 8],
 }
 
-impl PairBlock for BlockFt {
-    fn add_product(&self, x: &[f64], transposed: bool, acc: &mut [f64; FT_DOF]) {
-        match transposed {
-            false => add_block(self, x, acc),
-            true => add_block_transposed(self, x, acc),
+impl PairRows {
+    /// The blocks of the pairs `(i, j)`, `j` in `later[i]`, for splitting `xi`: one
+    /// parallel pass writes every group once (the row `i` of group `g` by bisection).
+    fn new(cell: &PeriodicCell, positions: &[Vector3<f64>], later: &[Vec<usize>], xi: f64) -> Self {
+        let mut starts = Vec::with_capacity(later.len() + 1);
+        starts.push(0);
+        for row in later {
+            starts.push(starts[starts.len() - 1] + row.len().div_ceil(LANES));
+        }
+        let groups = (0..starts[later.len()])
+            .into_par_iter()
+            .map(|g| {
+                let i = starts.partition_point(|&start| start <= g) - 1;
+                let first = (g - starts[i]) * LANES;
+                let mut group = Group {
+                    neighbours: [i; LANES],
+                    coefficients: [[0.0; LANES]; 8],
+                };
+                let entries = &later[i][first..(first + LANES).min(later[i].len())];
+                for (l, &j) in entries.iter().enumerate() {
+                    group.neighbours[l] = j;
+                    let d = cell.minimum_image(&(positions[i] - positions[j]));
+                    let values = RealPairFt::new(&d, xi).coefficients();
+                    for (lanes, value) in group.coefficients.iter_mut().zip(values) {
+                        lanes[l] = value;
+                    }
+                }
+                group
+            })
+            .collect();
+        Self {
+            starts,
+            groups,
+            pairs: later.iter().map(Vec::len).sum(),
         }
     }
+
+    /// `out += sum_j M_ij x_j` over every pair both ways: row `i`'s groups add
+    /// `M_ij x_j` to `out_i` and `M_ji x_i` (the direction reversed) to `out_j`, [`LANES`]
+    /// pairs at a time, where with `(f, t)` the source's force and torque
+    /// `U = uf_i f + uf_ee e (e.f) + rot e x t`, `Omega = rot e x f + ot_i t + ot_ee e (e.t)`.
+    fn add_product(&self, x: &[f64], out: &mut [f64]) {
+        let rows = self.starts.len() - 1;
+        let per_range = rows.div_ceil(PRODUCT_RANGES).max(1);
+        let copies: Vec<Vec<f64>> = (0..PRODUCT_RANGES)
+            .into_par_iter()
+            .map(|range| {
+                let mut copy = vec![0.0; x.len()];
+                let (first, last) = (
+                    (range * per_range).min(rows),
+                    ((range + 1) * per_range).min(rows),
+                );
+                // Compiled for the widest SIMD instructions the processor has (pulp's
+                // run-time dispatch): a group's lanes become one register.
+                pulp::Arch::new().dispatch(|| {
+                    for i in first..last {
+                        self.add_row(i, x, &mut copy);
+                    }
+                });
+                copy
+            })
+            .collect();
+        out.par_chunks_mut(FT_DOF * ROWS_PER_TASK)
+            .enumerate()
+            .for_each(|(task, y)| {
+                let at = task * FT_DOF * ROWS_PER_TASK;
+                for copy in &copies {
+                    for (o, c) in y.iter_mut().zip(&copy[at..]) {
+                        *o += c;
+                    }
+                }
+            });
+    }
+
+    /// Row `i`'s pairs into `out` (see [`PairRows::add_product`]).
+    #[inline(always)]
+    fn add_row(&self, i: usize, x: &[f64], out: &mut [f64]) {
+        let own: [f64; FT_DOF] = std::array::from_fn(|k| x[i * FT_DOF + k]);
+        let mut lanes = [[0.0; LANES]; FT_DOF];
+        for group in &self.groups[self.starts[i]..self.starts[i + 1]] {
+            let loads: [[f64; LANES]; FT_DOF] = std::array::from_fn(|k| {
+                std::array::from_fn(|l| x[group.neighbours[l] * FT_DOF + k])
+            });
+            let mut reverse = [[0.0; LANES]; FT_DOF];
+            for l in 0..LANES {
+                let c: [f64; 8] = std::array::from_fn(|k| group.coefficients[k][l]);
+                let forward = directed_product(c, std::array::from_fn(|k| loads[k][l]));
+                let [ex, ey, ez, ..] = c;
+                let backward = directed_product([-ex, -ey, -ez, c[3], c[4], c[5], c[6], c[7]], own);
+                for k in 0..FT_DOF {
+                    lanes[k][l] += forward[k];
+                    reverse[k][l] = backward[k];
+                }
+            }
+            for (l, &j) in group.neighbours.iter().enumerate() {
+                for (k, r) in reverse.iter().enumerate() {
+                    out[j * FT_DOF + k] += r[l];
+                }
+            }
+        }
+        for (k, lane) in lanes.iter().enumerate() {
+            out[i * FT_DOF + k] += lane.iter().sum::<f64>();
+        }
+    }
+}
+
+/// `M x` of one entry with [`RealPairFt::coefficients`] `c` and `x = [f, t]`.
+#[inline(always)]
+fn directed_product(c: [f64; 8], x: [f64; FT_DOF]) -> [f64; FT_DOF] {
+    let [ex, ey, ez, uf_i, uf_ee, rot, ot_i, ot_ee] = c;
+    let [fx, fy, fz, tx, ty, tz] = x;
+    let e_f = ex * fx + ey * fy + ez * fz;
+    let e_t = ex * tx + ey * ty + ez * tz;
+    [
+        uf_i * fx + uf_ee * e_f * ex + rot * (ey * tz - ez * ty),
+        uf_i * fy + uf_ee * e_f * ey + rot * (ez * tx - ex * tz),
+        uf_i * fz + uf_ee * e_f * ez + rot * (ex * ty - ey * tx),
+        rot * (ey * fz - ez * fy) + ot_i * tx + ot_ee * e_t * ex,
+        rot * (ez * fx - ex * fz) + ot_i * ty + ot_ee * e_t * ey,
+        rot * (ex * fy - ey * fx) + ot_i * tz + ot_ee * e_t * ez,
+    ]
 }
 
 impl RealSpace {
@@ -69,28 +202,18 @@ impl RealSpace {
         for n in cell.lattice_vectors(r_c).iter().skip(1) {
             add_real_ft(n, xi, &mut own);
         }
-        let pairs: Vec<(usize, usize)> = later_neighbours(cell, positions, r_c)
+        let later = later_neighbours(cell, positions, r_c);
+        if 2.0 * r_c <= cell.min_side() {
+            return Self {
+                pairs: PairBlocks::OneImage(PairRows::new(cell, positions, &later, xi)),
+                own,
+            };
+        }
+        let pairs: Vec<(usize, usize)> = later
             .iter()
             .enumerate()
             .flat_map(|(i, list)| list.iter().map(move |&j| (i, j)))
             .collect();
-        let image = |&(i, j): &(usize, usize)| cell.minimum_image(&(positions[i] - positions[j]));
-        let blocks = if 2.0 * r_c <= cell.min_side() {
-            PairBlocks::OneImage(
-                pairs
-                    .par_iter()
-                    .map(|p| RealPairFt::new(&image(p), xi))
-                    .collect(),
-            )
-        } else {
-            let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
-            PairBlocks::Summed(
-                pairs
-                    .par_iter()
-                    .map(|p| pair_block(&image(p), &lattice, xi, r_c))
-                    .collect(),
-            )
-        };
         let mut rows = vec![Vec::new(); positions.len()];
         scatter_in_order(
             &mut rows,
@@ -98,42 +221,52 @@ impl RealSpace {
             |&(i, j)| [i, j],
             |row, pair, &(i, j), slot| row.push(([j, i][slot], pair)),
         );
+        let lattice = cell.lattice_vectors(r_c + 0.5 * cell.sides().norm());
+        let blocks = pairs
+            .par_iter()
+            .map(|&(i, j)| {
+                let r = cell.minimum_image(&(positions[i] - positions[j]));
+                pair_block(&r, &lattice, xi, r_c)
+            })
+            .collect();
         Self {
-            pairs: blocks,
-            rows,
+            pairs: PairBlocks::Summed { blocks, rows },
             own,
         }
     }
 
-    /// Number of stored neighbour blocks (one per pair).
+    /// Number of neighbour pairs stored (each once, whatever the layout).
     pub fn blocks(&self) -> usize {
         match &self.pairs {
-            PairBlocks::OneImage(pairs) => pairs.len(),
-            PairBlocks::Summed(blocks) => blocks.len(),
+            PairBlocks::OneImage(rows) => rows.pairs,
+            PairBlocks::Summed { blocks, .. } => blocks.len(),
         }
     }
 
     /// `out += M_real f` for grand vectors of 6 entries per sphere.
     pub fn apply_add(&self, f: &[f64], out: &mut [f64]) {
-        match &self.pairs {
-            PairBlocks::OneImage(pairs) => self.apply_add_with(pairs, f, out),
-            PairBlocks::Summed(blocks) => self.apply_add_with(blocks, f, out),
+        if let PairBlocks::OneImage(rows) = &self.pairs {
+            rows.add_product(f, out);
         }
-    }
-
-    fn apply_add_with(&self, blocks: &[impl PairBlock], f: &[f64], out: &mut [f64]) {
-        out.par_chunks_mut(FT_DOF)
-            .zip(self.rows.par_iter())
+        out.par_chunks_mut(FT_DOF * ROWS_PER_TASK)
             .enumerate()
-            .for_each(|(i, (y, row))| {
-                let mut acc = [0.0; FT_DOF];
-                add_block(&self.own, &f[i * FT_DOF..(i + 1) * FT_DOF], &mut acc);
-                for &(j, pair) in row {
-                    let x = &f[j * FT_DOF..(j + 1) * FT_DOF];
-                    blocks[pair].add_product(x, j < i, &mut acc);
-                }
-                for (o, a) in y.iter_mut().zip(acc) {
-                    *o += a;
+            .for_each(|(task, y)| {
+                for (k, y) in y.chunks_exact_mut(FT_DOF).enumerate() {
+                    let i = task * ROWS_PER_TASK + k;
+                    let mut acc = [0.0; FT_DOF];
+                    add_block(&self.own, &f[i * FT_DOF..(i + 1) * FT_DOF], &mut acc);
+                    if let PairBlocks::Summed { blocks, rows } = &self.pairs {
+                        for &(j, pair) in &rows[i] {
+                            let x = &f[j * FT_DOF..(j + 1) * FT_DOF];
+                            match j < i {
+                                false => add_block(&blocks[pair], x, &mut acc),
+                                true => add_block_transposed(&blocks[pair], x, &mut acc),
+                            }
+                        }
+                    }
+                    for (o, a) in y.iter_mut().zip(acc) {
+                        *o += a;
+                    }
                 }
             });
     }
@@ -289,6 +422,35 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_product_has_the_same_bits_on_any_number_of_threads() {
+        // The pair rows add their transposed blocks to a fixed number of copies of the
+        // result, summed in order (PRODUCT_RANGES), so one, two or three threads give the
+        // same bits; 300 spheres fill every range.
+        let cell = PeriodicCell::cubic(24.0).unwrap();
+        let x = random_suspension(300, &cell, 0.5, 8).unwrap();
+        let real = RealSpace::new(&cell, &x, 0.6, 5.0);
+        assert!(matches!(real.pairs, PairBlocks::OneImage(_)));
+        let mut rng = Rng::new(5);
+        let f: Vec<f64> = (0..6 * x.len())
+            .map(|_| 2.0 * rng.uniform() - 1.0)
+            .collect();
+        let product = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut out = vec![0.0; f.len()];
+            pool.install(|| real.apply_add(&f, &mut out));
+            out
+        };
+        let one = product(1);
+        assert!(one.iter().any(|&v| v != 0.0));
+        for threads in [2, 3] {
+            assert!(product(threads) == one, "{threads} threads");
         }
     }
 }

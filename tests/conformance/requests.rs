@@ -420,6 +420,21 @@ fn gmres_iterations(reply: &easd::service::Reply) -> usize {
     count.unwrap_or_else(|| panic!("no GMRES iterations in {message:?}"))
 }
 
+/// The GMRES iterations of an OK matrix-free reply and its entries `out` (a refusal fails
+/// the test with its message).
+fn ok_with_iterations(
+    reply: &easd::service::Reply,
+    out: Vec<WireEntry>,
+) -> (usize, Vec<WireEntry>) {
+    assert_eq!(
+        reply.header.status,
+        Status::Ok as u32,
+        "{}",
+        reply.header.message_text()
+    );
+    (gmres_iterations(reply), out)
+}
+
 #[test]
 fn a_large_cell_stepped_one_advance_at_a_time_starts_from_its_last_solutions() {
     // 1 000 single spheres (ITERATIVE_FROM_SPHERES: every evaluation is the matrix-free
@@ -506,13 +521,7 @@ fn a_scenes_next_matrix_free_request_starts_from_its_last_solution() {
     let run = |engine: &easd::service::Engine, (request, entries): &(_, Vec<WireEntry>)| {
         let mut out = Vec::new();
         let reply = engine.handle(request, entries, &mut out);
-        assert_eq!(
-            reply.header.status,
-            Status::Ok as u32,
-            "{}",
-            reply.header.message_text()
-        );
-        (gmres_iterations(&reply), out)
+        ok_with_iterations(&reply, out)
     };
     let (start, moved) = (doublet_cell(0.0), doublet_cell(0.02));
     let engine = easd::service::Engine::with_iterative_from(1);
@@ -566,13 +575,7 @@ fn each_host_starts_from_its_own_last_solutions() {
     let run = |host: u128| {
         let mut out = Vec::new();
         let reply = engine.handle_watched(HostId(host), &request, &entries, &mut out, &|| None);
-        assert_eq!(
-            reply.header.status,
-            Status::Ok as u32,
-            "{}",
-            reply.header.message_text()
-        );
-        (gmres_iterations(&reply), out)
+        ok_with_iterations(&reply, out)
     };
     let (cold, answer) = run(1);
     assert!(cold > 3, "{cold} iterations from zero");

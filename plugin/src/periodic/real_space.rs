@@ -6,9 +6,9 @@
 //! Where `r_c <= L/2` along every axis only one image of a pair is that close, and its
 //! block is kept as a direction and five coefficients ([`RealPairFt`]: a quarter of the
 //! `6 x 6` block's bytes) in groups of [`LANES`] pairs of a row ([`PairRows`]), so that the
-//! product reads them in order and computes a group in SIMD registers; the row's
-//! transposed blocks are added to each range of rows' own copy of the result, and the
-//! copies summed in a fixed order. In smaller cells the images' blocks are summed into a
+//! product reads them in order and computes a group in SIMD registers; each range of rows
+//! adds its pairs both ways to its own copy of the result, and the copies are summed in a
+//! fixed order. In smaller cells the images' blocks are summed into a
 //! `6 x 6` block, read transposed by the row of `j`.
 
 use nalgebra::Vector3;
@@ -42,9 +42,9 @@ enum PairBlocks {
 }
 
 /// Pairs a row's product computes at once (four `f64` lanes of an AVX2 register).
-pub const LANES: usize = 4;
+const LANES: usize = 4;
 
-/// Rows of spheres one task of the [`PairBlocks::Summed`] product takes.
+/// Rows of spheres one parallel task of a product's loop over rows takes.
 const ROWS_PER_TASK: usize = 64;
 
 /// Ranges of rows of the [`PairRows`] product, each with its own copy of the result: a

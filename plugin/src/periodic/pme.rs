@@ -161,7 +161,7 @@ pub struct SpectralEwald {
     /// Per axis and grid index (`None` at an even grid's unpaired Nyquist index).
     axes: [Vec<Option<WaveAxis>>; 3],
     /// The spheres' windows, in spreading order ([`Self::new`]).
-    windows: Vec<[Stencil; 3]>,
+    windows: Windows,
     /// The sphere of each window.
     order: Vec<usize>,
     /// Grids and spectra of finished products, taken by the next (one set per product
@@ -179,11 +179,17 @@ struct WaveAxis {
     screened_deconvolution: f64,
 }
 
-/// Grid indices and 1-D window values of one sphere along one axis.
-struct Stencil {
-    /// Grid index of every window point along the axis, wrapped into the grid.
-    indices: Vec<usize>,
-    weights: Vec<f64>,
+/// A window along one axis: its first grid index (wrapped) and its `P` values.
+type AxisWindow = (usize, Vec<f64>);
+
+/// The spheres' windows in one contiguous store, read in order by every spread and gather:
+/// window `w`'s first grid index along each axis (wrapped into the grid; the window's `P`
+/// points follow it, wrapping at most once since the grid is at least `P` wide) and its
+/// 1-D values, `P` per axis.
+struct Windows {
+    first: Vec<[usize; 3]>,
+    /// `3 P` per window: axis 0, axis 1, axis 2.
+    values: Vec<f64>,
 }
 
 /// The six real grids of one product and their spectra.
@@ -237,19 +243,34 @@ impl SpectralEwald {
             params,
             fft: Fft3::new(params.grid),
             axes,
-            windows: Vec::new(),
+            windows: Windows {
+                first: Vec::new(),
+                values: Vec::new(),
+            },
             order: Vec::new(),
             buffers: Mutex::new(Vec::new()),
         };
         let [_, m1, m2] = params.grid;
-        let mut windows: Vec<(usize, [Stencil; 3])> = positions
+        let mut windows: Vec<(usize, [AxisWindow; 3])> = positions
             .iter()
-            .map(|x| wave.stencils(x))
+            .map(|x| {
+                let x = wave.cell.wrap(x);
+                std::array::from_fn(|axis| wave.stencil(x[axis], axis))
+            })
             .enumerate()
             .collect();
-        windows
-            .sort_by_key(|(_, s)| (s[0].indices[0] * m1 + s[1].indices[0]) * m2 + s[2].indices[0]);
-        (wave.order, wave.windows) = windows.into_iter().unzip();
+        windows.sort_by_key(|(_, s)| (s[0].0 * m1 + s[1].0) * m2 + s[2].0);
+        wave.order = windows.iter().map(|(sphere, _)| *sphere).collect();
+        wave.windows = Windows {
+            first: windows
+                .iter()
+                .map(|(_, s)| s.each_ref().map(|a| a.0))
+                .collect(),
+            values: windows
+                .iter()
+                .flat_map(|(_, s)| s.iter().flat_map(|a| a.1.iter().copied()))
+                .collect(),
+        };
         wave
     }
 
@@ -258,7 +279,9 @@ impl SpectralEwald {
         self.params
     }
 
-    fn stencil(&self, x: f64, axis: usize) -> Stencil {
+    /// The first grid index (wrapped) and the `P` window values along `axis` of a sphere
+    /// at coordinate `x` (wrapped into the cell).
+    fn stencil(&self, x: f64, axis: usize) -> AxisWindow {
         let m = self.params.grid[axis];
         let h = self.cell.sides()[axis] / m as f64;
         let p = self.params.support;
@@ -270,30 +293,30 @@ impl SpectralEwald {
                 window(beta, d / half_width)
             })
             .collect();
-        let indices = (0..p)
-            .map(|q| (start + q as i64).rem_euclid(m as i64) as usize)
-            .collect();
-        Stencil { indices, weights }
+        (start.rem_euclid(m as i64) as usize, weights)
     }
 
-    fn stencils(&self, x: &Vector3<f64>) -> [Stencil; 3] {
-        let w = self.cell.wrap(x);
-        std::array::from_fn(|k| self.stencil(w[k], k))
-    }
-
-    /// Visits the window of a sphere as contiguous runs along the last axis:
+    /// Visits window `window` (spreading order) as contiguous runs along the last axis:
     /// `(grid index of the run's first point, the run's last-axis weights, the product of
     /// the other two axes' weights)`. A run breaks only where the window wraps around the
     /// grid, so there are one or two per row, and the caller's loop over a run is a plain
     /// slice loop.
-    fn for_window_runs(&self, s: &[Stencil; 3], mut visit: impl FnMut(usize, &[f64], f64)) {
-        let [_, m1, m2] = self.params.grid;
-        let (k0, weights) = (s[2].indices[0], &s[2].weights);
-        let split = weights.len().min(m2 - k0);
-        let (head, tail) = weights.split_at(split);
-        for (i, wa) in s[0].indices.iter().zip(&s[0].weights) {
-            for (j, wb) in s[1].indices.iter().zip(&s[1].weights) {
-                let row = (i * m1 + j) * m2;
+    fn for_window_runs(&self, window: usize, mut visit: impl FnMut(usize, &[f64], f64)) {
+        let [m0, m1, m2] = self.params.grid;
+        let p = self.params.support;
+        let [i0, j0, k0] = self.windows.first[window];
+        let values = &self.windows.values[3 * p * window..3 * p * (window + 1)];
+        let (along0, rest) = values.split_at(p);
+        let (along1, along2) = rest.split_at(p);
+        let (head, tail) = along2.split_at(p.min(m2 - k0));
+        let wrapped = |first: usize, q: usize, m: usize| match first + q {
+            index if index >= m => index - m,
+            index => index,
+        };
+        for (q, wa) in along0.iter().enumerate() {
+            let i = wrapped(i0, q, m0);
+            for (r, wb) in along1.iter().enumerate() {
+                let row = (i * m1 + wrapped(j0, r, m1)) * m2;
                 visit(row + k0, head, wa * wb);
                 if !tail.is_empty() {
                     visit(row, tail, wa * wb);
@@ -310,7 +333,7 @@ impl SpectralEwald {
         // Spread: one grid per component, in parallel over components.
         grids.par_iter_mut().enumerate().for_each(|(comp, grid)| {
             grid.fill(0.0);
-            for (&j, window) in self.order.iter().zip(&self.windows) {
+            for (window, &j) in self.order.iter().enumerate() {
                 let q = f[j * FT_DOF + comp];
                 self.for_window_runs(window, |at, weights, wab| {
                     let run = &mut grid[at..at + weights.len()];
@@ -330,9 +353,8 @@ impl SpectralEwald {
             .zip(spectra.par_iter_mut())
             .for_each(|(g, s)| self.fft.inverse(s, g));
         // Gather, in window order, then put back in sphere order.
-        let gathered: Vec<[f64; FT_DOF]> = self
-            .windows
-            .par_iter()
+        let gathered: Vec<[f64; FT_DOF]> = (0..self.order.len())
+            .into_par_iter()
             .map(|window| {
                 let mut acc = [0.0; FT_DOF];
                 self.for_window_runs(window, |at, weights, wab| {

@@ -255,7 +255,7 @@ impl SpectralEwald {
             .iter()
             .map(|x| {
                 let x = wave.cell.wrap(x);
-                std::array::from_fn(|axis| wave.stencil(x[axis], axis))
+                std::array::from_fn(|axis| wave.axis_window(x[axis], axis))
             })
             .enumerate()
             .collect();
@@ -281,7 +281,7 @@ impl SpectralEwald {
 
     /// The first grid index (wrapped) and the `P` window values along `axis` of a sphere
     /// at coordinate `x` (wrapped into the cell).
-    fn stencil(&self, x: f64, axis: usize) -> AxisWindow {
+    fn axis_window(&self, x: f64, axis: usize) -> AxisWindow {
         let m = self.params.grid[axis];
         let h = self.cell.sides()[axis] / m as f64;
         let p = self.params.support;

@@ -32,6 +32,14 @@ fn relative(a: f64, b: f64, scale: f64) -> f64 {
     (a - b).abs() / scale
 }
 
+/// The largest velocity component of `entries`, the scale of [`relative`] errors.
+fn largest_speed(entries: &[WireEntry]) -> f64 {
+    entries
+        .iter()
+        .flat_map(|e| e.velocity)
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
 /// Two separated doublets as two bodies (4 spheres), with some torque-inducing offsets.
 fn two_bodies() -> Vec<WireEntry> {
     let f = [0.0, -1e-12, 0.0];
@@ -58,10 +66,7 @@ fn mobility_equals_the_in_process_engine() {
     let mut local = Vec::new();
     let local_reply = easd::service::Engine::new().handle(&request, &entries, &mut local);
     assert_eq!(local_reply.header.status, Status::Ok as u32);
-    let scale = remote
-        .iter()
-        .flat_map(|e| e.velocity)
-        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = largest_speed(&remote);
     for (r, l) in remote.iter().zip(&local) {
         for k in 0..3 {
             assert!(relative(r.velocity[k], l.velocity[k], scale) < 1e-12);
@@ -384,10 +389,7 @@ fn large_periodic_mobility_is_solved_matrix_free_with_the_dense_answer() {
         "{}",
         reply.header.message_text()
     );
-    let scale = dense
-        .iter()
-        .flat_map(|e| e.velocity)
-        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = largest_speed(&dense);
     for (i, d) in iterative.iter().zip(&dense) {
         for k in 0..3 {
             assert!(
@@ -536,10 +538,7 @@ fn a_scenes_next_matrix_free_request_starts_from_its_last_solution() {
         warm < cold_moved,
         "{warm} warm against {cold_moved} from zero"
     );
-    let scale = cold_answer
-        .iter()
-        .flat_map(|e| e.velocity)
-        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = largest_speed(&cold_answer);
     for (w, c) in warm_answer.iter().zip(&cold_answer) {
         for k in 0..3 {
             let off = relative(w.velocity[k], c.velocity[k], scale);

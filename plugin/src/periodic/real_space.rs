@@ -13,6 +13,7 @@
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::sync::{Mutex, PoisonError};
 
 use super::cell::PeriodicCell;
 use super::kernels::{add_real_ft, wave_self_ft, RealPairFt};
@@ -58,6 +59,9 @@ struct PairRows {
     starts: Vec<usize>,
     groups: Vec<Group>,
     pairs: usize,
+    /// The ranges' copies of finished products, taken by the next (a solve's products
+    /// allocate them once).
+    spare: Mutex<Vec<Vec<f64>>>,
 }
 
 /// [`LANES`] pairs of a row: the later neighbours and [`RealPairFt::coefficients`] lane by
@@ -101,6 +105,7 @@ impl PairRows {
             starts,
             groups,
             pairs: later.iter().map(Vec::len).sum(),
+            spare: Mutex::new(Vec::new()),
         }
     }
 
@@ -114,7 +119,14 @@ impl PairRows {
         let copies: Vec<Vec<f64>> = (0..PRODUCT_RANGES)
             .into_par_iter()
             .map(|range| {
-                let mut copy = vec![0.0; x.len()];
+                let spare = self
+                    .spare
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .pop();
+                let mut copy = spare.unwrap_or_default();
+                copy.clear();
+                copy.resize(x.len(), 0.0);
                 let (first, last) = (
                     (range * per_range).min(rows),
                     ((range + 1) * per_range).min(rows),
@@ -139,6 +151,9 @@ impl PairRows {
                     }
                 }
             });
+        let mut spare = self.spare.lock().unwrap_or_else(PoisonError::into_inner);
+        spare.extend(copies);
+        spare.truncate(PRODUCT_RANGES);
     }
 
     /// Row `i`'s pairs into `out` (see [`PairRows::add_product`]).
